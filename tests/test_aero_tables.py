@@ -86,6 +86,26 @@ def test_base_drag_switch(baseline):
     assert np.allclose(off.cd[~sup], t.cd[~sup] - t.extra["cd_base"][~sup][:, None])
 
 
+def test_supersonic_friction_hold_zero_lift(baseline):
+    """aero.supersonic_friction_hold = "zero_lift" carries the whole subsonic C_D0 (friction +
+    base at the last subsonic Mach) as the supersonic C_D,f; only the supersonic rows move,
+    and by exactly the subsonic base drag of that Mach."""
+    config, body, t = baseline
+    z = build_aero_table_from_case(with_overrides(config, {"aero.supersonic_friction_hold": "zero_lift"}), body)
+    sup = t.mach > 1
+    held = t.extra["cd_friction"][~sup][-1] + t.extra["cd_base"][~sup][-1]
+    assert np.allclose(z.extra["cd_friction"][sup], held, rtol=1e-12)
+    assert t.extra["cd_base"][~sup][-1] > 0.02  # ~0.026 on S_ref: more than doubles C_D,f
+    assert np.allclose(z.cd[sup], t.cd[sup] + t.extra["cd_base"][~sup][-1], rtol=1e-12)
+    assert np.array_equal(z.cd[~sup], t.cd[~sup]) and np.array_equal(z.cl, t.cl)
+
+
+def test_supersonic_friction_hold_rejects_unknown_mode(baseline):
+    config, _, _ = baseline
+    with pytest.raises(ValueError, match="supersonic_friction_hold"):
+        with_overrides(config, {"aero.supersonic_friction_hold": "vspaero"})
+
+
 @pytest.mark.parametrize("regime", ["subsonic", "supersonic"])
 def test_uncertainty_factors_scale_cd0_and_cdi(baseline, regime):
     config, body, t = baseline

@@ -234,6 +234,35 @@ def test_baseline_altitude_after_reentry(baseline):
                                                                        rel=0.25)
 
 
+# ------------------------------------------------- the thesis's literal section 2.4.2 reading
+# cases/investigations/baseline_zero_lift_hold.toml: the whole subsonic C_D0 (friction + base)
+# held as the supersonic C_D,f, as the thesis holds its VSPAERO C_D0 (see that file for why
+# the baseline does not). It reproduces the ascent drag loss; the return still misses.
+ZERO_LIFT_CASE = CASE.parent / "investigations" / "baseline_zero_lift_hold.toml"
+
+
+@pytest.fixture(scope="module")
+def zero_lift():
+    inp = first_stage_inputs_from_case(load_case(ZERO_LIFT_CASE), **TABLE_4_1)
+    return simulate_first_stage(inp)
+
+
+def test_zero_lift_hold_staging_velocity(zero_lift):
+    assert zero_lift.staging.velocity == pytest.approx(TABLE_4_2["flight_velocity"], rel=0.05)
+
+
+@pytest.mark.parametrize("loss", ["gravity_loss", "aerodynamic_loss", "pressure_loss"])
+def test_zero_lift_hold_losses(zero_lift, loss):
+    assert getattr(zero_lift.delta_v, loss) == pytest.approx(TABLE_4_2[loss], rel=0.15)
+
+
+@pytest.mark.xfail(strict=True, reason="known miss: lands ~10 km beyond the runway; staging "
+                   "1814 m/s is still 45 m/s above the thesis's and the gravity loss 58 m/s below "
+                   "it (the ascent pitches up later than the thesis's)")
+def test_zero_lift_hold_returns_to_runway(zero_lift):
+    assert zero_lift.ret["downrange_at_landing_km"] <= 0.0
+
+
 # ----------------------------------------------------------------------------- sensitivities
 def _planform_overrides(config, name):
     p = config.first_stage.wing.panels[0]

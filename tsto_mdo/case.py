@@ -275,6 +275,12 @@ class Trajectory:
 class Aero:
     backend: Literal["avl", "vspaero"] = spec("avl")
     include_base_drag: bool = spec(True)
+    # C_D,f held constant above M 1 (section 2.4.2) is the subsonic model's value at the
+    # highest subsonic Mach of the grid: "friction" = its friction build-up (physical: the
+    # base drag is then added by Eq. 2.52 alone); "zero_lift" = its whole zero-lift drag,
+    # friction + base, the thesis's literal scheme (its VSPAERO subsonic C_D0 has no separate
+    # base term, so its base-like drag is carried into C_D,f and Eq. 2.52 adds it again).
+    supersonic_friction_hold: Literal["friction", "zero_lift"] = spec("friction")
     # Subsonic reference condition for the flight Reynolds number (friction, Eq. 2.42):
     # standard atmosphere at this altitude, flown at each table Mach (mid subsonic glide)
     reference_altitude_m: float = spec(10000.0, lo=0.0, hi=30000.0)

@@ -5,7 +5,9 @@ Subsonic rows (M < 1) come from :func:`tsto_mdo.aero.subsonic.subsonic_coefficie
 from :func:`tsto_mdo.aero.supersonic.supersonic_coefficients` (Fig. 2.10 scheme).
 As in the thesis there is no transonic correction: the table's bilinear interpolation
 bridges the two sides of M = 1. The friction drag above M = 1 is held at the subsonic
-value of the highest subsonic Mach of the grid (section 2.4.2).
+value of the highest subsonic Mach of the grid (section 2.4.2; the case option
+``aero.supersonic_friction_hold`` says whether that is the friction build-up or the whole
+subsonic zero-lift drag).
 
 Uncertainty (sections 4.4.2-4.4.3): multiplicative factors on CD0 and CDi, separately
 for the subsonic and the supersonic rows.
@@ -101,7 +103,7 @@ def build_aero_table(geom: AeroGeometry, config_aero, uncertainty, *, use_cache:
                                 include_base_drag=config_aero.include_base_drag,
                                 **(subsonic_options or {}))
     t1 = time.perf_counter()
-    cd_f_hold = float(np.asarray(sub.cd_friction)[-1])
+    cd_f_hold = supersonic_friction_hold(sub, config_aero.supersonic_friction_hold)
     sup = supersonic_coefficients(
         geom, m_sup, alpha, cd_friction=cd_f_hold, reynolds_per_m=_supersonic_reynolds(m_sup, subsonic_options),
         include_base_drag=config_aero.include_base_drag,
@@ -138,6 +140,20 @@ def build_aero_table(geom: AeroGeometry, config_aero, uncertainty, *, use_cache:
         while len(_CACHE) > _CACHE_SIZE:
             _CACHE.popitem(last=False)
     return table
+
+
+def supersonic_friction_hold(sub, mode: str) -> float:
+    """C_D,f held above M 1 (section 2.4.2): the subsonic friction build-up (``"friction"``)
+    or the whole subsonic zero-lift drag, friction + base (``"zero_lift"``), at the highest
+    subsonic Mach of the grid, before the uncertainty factor (applied by the supersonic
+    model). See ``tsto_mdo.case.Aero.supersonic_friction_hold``."""
+    friction = float(np.asarray(sub.cd_friction)[-1])
+    if mode == "friction":
+        return friction
+    if mode == "zero_lift":
+        base = 0.0 if sub.cd_base is None else float(np.asarray(sub.cd_base)[-1])
+        return friction + base
+    raise ValueError(f"aero.supersonic_friction_hold = {mode!r}: allowed 'friction', 'zero_lift'")
 
 
 def _supersonic_reynolds(mach, subsonic_options):
