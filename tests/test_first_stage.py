@@ -305,6 +305,19 @@ def test_too_little_propellant_is_an_analysis_error(baseline_inputs):
         simulate_first_stage(dataclasses.replace(baseline_inputs, propellant_mass=3000.0))
 
 
+def test_glideback_stall_names_the_segment_and_its_start(baseline_inputs):
+    """Re-entry alpha_max 30 deg, pull-out M 2.5 with the model's masses: the turn's
+    lift (alpha 25 deg, bank 45 deg at ~M 2) pulls the path up to ~85 deg and the glide
+    at max L/D then runs out of speed; the error says where and from what state."""
+    st_ = baseline_inputs.settings
+    re_ = dataclasses.replace(st_.reentry, max_aoa_deg=30.0, pullout_mach=2.5)
+    inp = dataclasses.replace(baseline_inputs, dry_mass=6982.0,
+                              settings=dataclasses.replace(st_, reentry=re_))
+    with pytest.raises(om.AnalysisError, match=r"segment 'glideback': the vehicle stalls .* "
+                       r"began at V = 2\d\d m/s, flight-path angle 8\d deg"):
+        simulate_first_stage(inp)
+
+
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(angle=st.floats(60.0, 85.0), prop_factor=st.floats(0.8, 1.2))
 def test_property_completes_or_raises(baseline_inputs, angle, prop_factor):

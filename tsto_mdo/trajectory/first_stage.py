@@ -399,7 +399,9 @@ class _Flight:
         if name == "__stall":
             raise AnalysisError(f"first-stage trajectory, segment '{label}': the vehicle stalls "
                                 f"(speed below {V_STALL_MIN:.0f} m/s) at t = {te:.1f} s, "
-                                f"altitude {ye[IH] / 1e3:.2f} km")
+                                f"altitude {ye[IH] / 1e3:.2f} km; the segment began at "
+                                f"V = {y0[IV]:.0f} m/s, flight-path angle "
+                                f"{math.degrees(y0[IG]):.0f} deg")
         return name, float(te), np.array(ye, float)
 
     def record(self, label, t_arr, y_arr):
