@@ -202,3 +202,24 @@ def test_optimize_case_errors(tmp_path, capsys):
         ipopt.write_text(f'extends = "{base}"\n[optimize]\ndriver = "ipopt"\n')
         assert cli_main(["optimize", str(ipopt), "--out", str(tmp_path / "o2")]) == 2
         assert "needs pyOptSparse" in capsys.readouterr().err
+
+
+def test_steering_end_angle_through_the_mission_and_as_design_variable(tmp_path, capsys):
+    """upper_stage.steering[i].end_flight_path_angle_deg reaches the upper-stage component
+    (supersonic CD0 x2 makes the baseline's fixed pitch-over dip below the 80 km coast
+    floor; ending it at 29.3 deg, its inertial attitude at 170 s on the baseline, flies) and
+    is an optimizer design variable only where the case gives it a value."""
+    base = load_case(CASES / "baseline.toml")
+    slow = with_overrides(base, {"uncertainty.cd0_supersonic": 2.0})
+    assert "below 80 km" in run_case(slow, plots=False).summary["error"]
+    ended = run_case(with_overrides(slow, {"upper_stage.steering[0].end_flight_path_angle_deg": 29.3}),
+                     plots=False).summary
+    assert "error" not in ended
+    assert ended["upper_stage"]["propellant_remaining_kg"] == pytest.approx(22.9, abs=1.0)
+    # the design variable needs a starting value in the case
+    opt = (CASES / "optimize_baseline.toml").as_posix()
+    bad = tmp_path / "bad_end.toml"
+    bad.write_text(f'extends = "{opt}"\n[[optimize.design_variables]]\n'
+                   'name = "upper_stage.steering[0].end_flight_path_angle_deg"\nlower = 20\nupper = 40\n')
+    assert cli_main(["optimize", str(bad), "--out", str(tmp_path / "o")]) == 2
+    assert "has no end_flight_path_angle_deg" in capsys.readouterr().err

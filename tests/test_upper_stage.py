@@ -8,7 +8,7 @@ import pytest
 from tsto_mdo.constants import G0, R_EARTH
 from tsto_mdo.physics.orbits import MU_EQ314, InPlaneState, hohmann_delta_v, sso_inclination
 from tsto_mdo.trajectory.states import StageThrust, StagingState
-from tsto_mdo.trajectory.upper_stage import (UpperStageInputs, fly_from_state,
+from tsto_mdo.trajectory.upper_stage import (HISTORY_DT, UpperStageInputs, fly_from_state,
                                              simulate_upper_stage)
 
 # Thesis Table 4.1 upper stage: dry 308 kg, propellant 6000 kg, payload 250 kg, 39.8 kN, 338 s
@@ -166,11 +166,66 @@ def test_bad_inputs_are_clear_errors():
                          steering_aoa=(0.1,), steering_duration=())
 
 
+# ------------------------------------------------------------------ steps ended by gamma
+def _gamma_at_step_end(res, t_end):
+    h = res.history
+    return float(np.interp(t_end, h.time - h.time[0], h.gamma))
+
+
+def test_step_ends_at_its_flight_path_angle():
+    """(-33 deg, up to 400 s, end at 40 deg): the pitch-over stops when the inertial
+    flight-path angle crosses 40 deg, well before 400 s, and the next step takes over."""
+    end = math.radians(40.0)
+    res = simulate_upper_stage(inputs(steering=((-33.0, 400.0), (10.0, 400.0)),
+                                      steering_end_gamma=(end, math.nan)))
+    h = res.history
+    a = np.degrees(h.alpha)
+    t = h.time - h.time[0]
+    t_switch = t[np.flatnonzero(a > 0.0)[0]]  # first sample flown at +10 deg
+    assert 0.0 < t_switch < 400.0
+    assert math.degrees(_gamma_at_step_end(res, t_switch)) == pytest.approx(40.0, abs=0.2)
+    # until the switch the angle only fell from the staging value towards 40 deg
+    assert np.all(np.degrees(h.gamma[t < t_switch - HISTORY_DT]) > 40.0)
+    assert res.reached
+
+
+def test_unreached_end_angle_is_the_duration_step(baseline):
+    """An end angle the step never crosses (and NaN) leave the flight unchanged."""
+    never = simulate_upper_stage(inputs(steering_end_gamma=(math.radians(-80.0), math.nan)))
+    nan = simulate_upper_stage(inputs(steering_end_gamma=(math.nan, math.nan)))
+    for r in (never, nan):
+        assert r.propellant_remaining == pytest.approx(baseline.propellant_remaining, abs=1e-6)
+
+
+def test_end_angle_keeps_a_slow_staging_flyable():
+    """A staging 100 m/s slower than the thesis's: the fixed 150 s pitch-over leaves the
+    stage descending at cut-off and the coast dips below the 80 km floor; ending the same
+    pitch-over at the flight-path angle it reaches at 150 s from the nominal staging (36 deg,
+    the attitude the profile was tuned for) keeps it flyable, with about the nominal
+    propellant left (measured: 22.2 kg against 20.3 kg)."""
+    slow = StagingState(170.0, 80e3, 1668.3, math.radians(79.0), 25e3)
+    nominal = simulate_upper_stage(inputs())
+    g150 = _gamma_at_step_end(nominal, 150.0)
+    with pytest.raises(om.AnalysisError, match="below 80 km"):
+        simulate_upper_stage(inputs(staging=slow))
+    res = simulate_upper_stage(inputs(staging=slow, steering=((-33.0, 400.0), (10.0, 400.0)),
+                                      steering_end_gamma=(g150, math.nan)))
+    assert res.min_altitude > 80e3
+    assert res.propellant_remaining == pytest.approx(nominal.propellant_remaining, abs=5.0)
+
+
+def test_end_angle_length_and_range_checked():
+    with pytest.raises(ValueError, match="steering_end_gamma"):
+        inputs(steering_end_gamma=(0.3,))
+    with pytest.raises(ValueError, match="end flight-path angle"):
+        inputs(steering_end_gamma=(2.0, math.nan))
+
+
 # ------------------------------------------------------------------ OpenMDAO component
-def _problem():
+def _problem(**options):
     from tsto_mdo.components.upper_stage_trajectory import UpperStageTrajectory
     p = om.Problem()
-    p.model.add_subsystem("us", UpperStageTrajectory(n_steps=2), promotes=["*"])
+    p.model.add_subsystem("us", UpperStageTrajectory(n_steps=2, **options), promotes=["*"])
     p.setup(force_alloc_complex=False)
     p.set_val("staging_altitude", 80.0, units="km")
     p.set_val("staging_velocity", 1768.3, units="m/s")
@@ -248,3 +303,17 @@ def test_baseline_case_from_real_first_stage(chained):
 def test_baseline_chained_total_delta_v(chained):
     _fs, res = chained
     assert res.budget.total == pytest.approx(TABLE_4_5["total"], rel=0.03)
+
+
+def test_component_end_angle_matches_function_and_has_its_partial():
+    p = _problem(end_on_gamma=(True, False))
+    p.set_val("steering_duration", [400.0, 400.0], units="s")
+    p.set_val("steering_end_gamma", [40.0, 0.0], units="deg")  # entry 2 is not flown
+    p.run_model()
+    ref = simulate_upper_stage(inputs(steering=((-33.0, 400.0), (10.0, 400.0)),
+                                      steering_end_gamma=(math.radians(40.0), math.nan)),
+                               keep_history=False)
+    assert p.get_val("propellant_remaining")[0] == pytest.approx(ref.propellant_remaining, rel=1e-9)
+    d = p.compute_totals(of=["propellant_remaining"], wrt=["steering_end_gamma"])
+    g = d["propellant_remaining", "steering_end_gamma"][0]
+    assert np.all(np.isfinite(g)) and abs(g[0]) > 1.0 and g[1] == 0.0  # kg/rad

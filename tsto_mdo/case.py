@@ -153,6 +153,10 @@ class FirstStage:
 class SteeringStep:
     aoa_deg: float = spec(lo=-45.0, hi=45.0)
     duration_s: float = spec(lo=0.0, hi=3000.0)
+    # optional: the step also ends when the (inertial, in-plane) flight-path angle crosses
+    # this value, so a pitch-over stops at the same attitude whatever the staging state;
+    # the duration is then an upper bound ("none" = the step lasts its duration)
+    end_flight_path_angle_deg: float | Literal["none"] = spec("none", lo=-90.0, hi=90.0)
 
 
 @section

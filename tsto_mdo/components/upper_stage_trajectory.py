@@ -38,7 +38,8 @@ _SCALARS = {
     "orbit_altitude": ("m", 600e3, 5.0),
     "orbit_inclination": ("rad", math.radians(97.8), 1e-5),
 }
-_ARRAYS = {"steering_aoa": ("rad", 1e-5), "steering_duration": ("s", 1e-3)}
+_ARRAYS = {"steering_aoa": ("rad", 1e-5), "steering_duration": ("s", 1e-3),
+           "steering_end_gamma": ("rad", 1e-5)}
 _FD_OUTPUTS = ["propellant_remaining", "apogee_altitude", "perigee_altitude", "delta_v_flight",
                "gravity_loss", "steering_loss", "delta_v_total", "min_altitude",
                "cutoff_flight_path_angle"]
@@ -49,6 +50,8 @@ class UpperStageTrajectory(om.ExplicitComponent):
 
     def initialize(self):
         self.options.declare("n_steps", types=int, default=0, desc="number of steering steps")
+        self.options.declare("end_on_gamma", types=tuple, default=(),
+                             desc="per step: True if it also ends at steering_end_gamma (empty = none)")
         self.options.declare("northbound", types=bool, default=True, desc="Eq. 3.23 solution")
         self.options.declare("coast_floor_altitude", types=float, default=80e3,
                              desc="minimum coast altitude [m]; below it the analysis fails")
@@ -65,6 +68,8 @@ class UpperStageTrajectory(om.ExplicitComponent):
                        desc="angle of attack of each steering step")
         self.add_input("steering_duration", 0.0, units="s", shape=max(n, 1),
                        desc="duration of each steering step, flown from staging")
+        self.add_input("steering_end_gamma", 0.0, units="rad", shape=max(n, 1),
+                       desc="flight-path angle ending a step early (steps flagged in end_on_gamma)")
         self.add_output("propellant_remaining", 0.0, units="kg",
                         desc="propellant left in orbit; negative = deficit (virtual propellant)")
         self.add_output("propellant_mass_fraction", 0.9, units=None,
@@ -88,6 +93,8 @@ class UpperStageTrajectory(om.ExplicitComponent):
                 self.declare_partials(_FD_OUTPUTS, name, method="fd", form="central", step=step,
                                       step_calc="abs")
         for name, (_, step) in _ARRAYS.items():
+            if name == "steering_end_gamma" and not any(self.options["end_on_gamma"]):
+                continue  # not flown: no dependence
             self.declare_partials(_FD_OUTPUTS, name, method="fd", form="central", step=step,
                                   step_calc="abs")
         self.declare_partials("propellant_mass_fraction", ["dry_mass", "propellant_mass", "payload_mass"])
@@ -109,10 +116,20 @@ class UpperStageTrajectory(om.ExplicitComponent):
                 launch_latitude=f("latitude"),
                 steering_aoa=tuple(float(a) for a in inputs["steering_aoa"][:n]),
                 steering_duration=tuple(float(d) for d in inputs["steering_duration"][:n]),
+                steering_end_gamma=self._end_gamma(inputs),
                 northbound=self.options["northbound"],
                 coast_floor_altitude=self.options["coast_floor_altitude"])
         except ValueError as exc:
             raise om.AnalysisError(f"upper stage: {exc}") from None
+
+    def _end_gamma(self, inputs) -> tuple[float, ...]:
+        n, flags = self.options["n_steps"], self.options["end_on_gamma"]
+        if len(flags) not in (0, n):
+            raise ValueError(f"end_on_gamma has {len(flags)} entries for {n} steering steps")
+        if not any(flags):
+            return ()
+        return tuple(float(g) if on else math.nan
+                     for g, on in zip(inputs["steering_end_gamma"][:n], flags))
 
     def compute(self, inputs, outputs):
         res = simulate_upper_stage(self._upper_stage_inputs(inputs), keep_history=not self.under_approx)

@@ -41,7 +41,7 @@ from ..case import CaseConfig, CaseError
 from ..components.aero import Aerodynamics
 from ..components.first_stage_trajectory import FirstStageTrajectoryComp
 from ..components.upper_stage_trajectory import UpperStageTrajectory
-from ..trajectory.upper_stage import target_inclination
+from ..trajectory.upper_stage import steering_end_gamma, target_inclination
 from .vehicle import Vehicle, vehicle_input_defaults
 
 # Model outputs the case may constrain: name -> (promoted path, units)
@@ -75,6 +75,9 @@ DESIGN_VARIABLES = {
                                                 "upper_stage.steering[{i}].aoa_deg"),
     r"upper_stage\.steering\[(\d+)\]\.duration_s": ("upper_stage:steering_duration", "s",
                                                      "upper_stage.steering[{i}].duration_s"),
+    # only for steps whose case file gives an end_flight_path_angle_deg (checked at set-up)
+    r"upper_stage\.steering\[(\d+)\]\.end_flight_path_angle_deg": (
+        "upper_stage:steering_end_gamma", "deg", "upper_stage.steering[{i}].end_flight_path_angle_deg"),
     r"wing\.panels\[(\d+)\]\.span_m": ("wing:panels:span", "m", "first_stage.wing.panels[{i}].span_m"),
     r"wing\.panels\[(\d+)\]\.root_chord_m": ("wing:panels:root_chord", "m",
                                               "first_stage.wing.panels[{i}].root_chord_m"),
@@ -142,6 +145,7 @@ _US_TRAJ_INPUTS = [
     ("mass_flow", "upper_stage:mass_flow"), ("latitude", "mission:launch_latitude"),
     ("orbit_altitude", "mission:orbit_altitude"), ("orbit_inclination", "mission:orbit_inclination"),
     ("steering_aoa", "upper_stage:steering_aoa"), ("steering_duration", "upper_stage:steering_duration"),
+    ("steering_end_gamma", "upper_stage:steering_end_gamma"),
 ]
 _US_TRAJ_OUTPUTS = ["propellant_remaining", "apogee_altitude", "perigee_altitude", "inclination",
                     "reached", "delta_v_flight", "gravity_loss", "steering_loss", "delta_v_total",
@@ -190,7 +194,9 @@ class Mission(om.Group):
 
         us = self.add_subsystem(
             "upper_stage_trajectory",
-            UpperStageTrajectory(n_steps=len(c.upper_stage.steering)),
+            UpperStageTrajectory(n_steps=len(c.upper_stage.steering),
+                                 end_on_gamma=tuple(s.end_flight_path_angle_deg != "none"
+                                                    for s in c.upper_stage.steering)),
             promotes_inputs=_US_TRAJ_INPUTS,
             promotes_outputs=[(n, f"upper_stage:{n}") for n in _US_TRAJ_OUTPUTS]
             + [("propellant_mass_fraction", "upper_stage:propellant_mass_fraction_traj")])
@@ -238,6 +244,8 @@ class Mission(om.Group):
           units="rad")
         d("upper_stage:steering_duration", np.array([s.duration_s for s in steps]) if steps else np.zeros(n),
           units="s")
+        d("upper_stage:steering_end_gamma", np.nan_to_num(steering_end_gamma(steps)) if steps else np.zeros(n),
+          units="rad")
         d("trajectory:staging_flight_path_angle", c.trajectory.staging_flight_path_angle_deg, units="deg")
         d("trajectory:boostback_reserve_fraction", c.trajectory.boostback.reserve_fraction)
         d("mission:launch_latitude", c.mission.launch_site.latitude_deg, units="deg")

@@ -28,7 +28,9 @@ included here. The osculating elements use mu = g0 R_E^2, the parameter of the s
 gravity field, so a coast conserves them exactly.
 
 Flight: constant angle-of-attack steps (alpha, duration) flown from staging, alpha = 0
-after them; burn 1 ends at the located event "osculating apogee = target radius";
+after them; a step may also end at a located event "flight-path angle = gamma_end"
+(whichever comes first), so that a pitch-over stops at the same attitude for any staging
+state; burn 1 ends at the located event "osculating apogee = target radius";
 coast to apogee (gamma = 0); burn 2 circularises at constant altitude: alpha holds
 gamma = 0 (sin alpha = m (g - V^2/r) / T, limited to 60 deg) and the burn ends at the
 located event "orbit energy = that of the circular target orbit", which at r = r_t,
@@ -95,6 +97,8 @@ class UpperStageInputs:
     launch_latitude: float  # [rad]
     steering_aoa: tuple[float, ...] = ()  # angle of attack of each step [rad]
     steering_duration: tuple[float, ...] = ()  # duration of each step [s], flown from staging
+    # flight-path angle ending each step early [rad], NaN = none (empty = none for all steps)
+    steering_end_gamma: tuple[float, ...] = ()
     northbound: bool = True  # launch azimuth solution of Eq. 3.23
     coast_floor_altitude: float = 80e3  # falling below this while coasting is an AnalysisError [m]
 
@@ -114,6 +118,13 @@ class UpperStageInputs:
                 raise ValueError(f"steering step {k}: angle of attack {math.degrees(a)} deg outside [-90, 90] deg")
             if not d >= 0.0:
                 raise ValueError(f"steering step {k}: duration {d} s must be >= 0")
+        if self.steering_end_gamma and len(self.steering_end_gamma) != len(self.steering_aoa):
+            raise ValueError(f"steering_end_gamma ({len(self.steering_end_gamma)} steps) must be empty "
+                             f"or as long as steering_aoa ({len(self.steering_aoa)} steps)")
+        for k, g in enumerate(self.steering_end_gamma):
+            if not (math.isnan(g) or abs(g) <= 0.5 * math.pi):
+                raise ValueError(f"steering step {k}: end flight-path angle {math.degrees(g)} deg "
+                                 "outside [-90, 90] deg")
         if not abs(self.staging.flight_path_angle) <= 0.5 * math.pi:
             raise ValueError(f"staging flight-path angle {math.degrees(self.staging.flight_path_angle)} "
                              "deg outside [-90, 90] deg")
@@ -132,6 +143,7 @@ class UpperStageInputs:
                    launch_latitude=math.radians(mission.launch_site.latitude_deg),
                    steering_aoa=tuple(math.radians(s.aoa_deg) for s in upper.steering),
                    steering_duration=tuple(s.duration_s for s in upper.steering),
+                   steering_end_gamma=steering_end_gamma(upper.steering),
                    northbound=mission.launch_heading == "north",
                    coast_floor_altitude=upper.coast_floor_altitude_km * 1e3)
 
@@ -139,6 +151,12 @@ class UpperStageInputs:
 def _positive(name, value):
     if not value > 0.0:
         raise ValueError(f"{name} = {value} must be > 0")
+
+
+def steering_end_gamma(steps) -> tuple[float, ...]:
+    """Per-step end flight-path angle [rad] of case ``upper_stage.steering`` (NaN = none)."""
+    return tuple(math.nan if s.end_flight_path_angle_deg == "none"
+                 else math.radians(s.end_flight_path_angle_deg) for s in steps)
 
 
 def target_inclination(mission) -> float:
@@ -273,6 +291,14 @@ class _Flight:
                 f"{MASS_FLOOR_FRACTION:.0%} of dry + payload mass without reaching the orbit")
 
 
+def _gamma_event(gamma_end):
+    """Terminal event: the flight-path angle crosses ``gamma_end`` (either direction)."""
+    def gamma_cross(t, y):
+        return y[3] - gamma_end
+    gamma_cross.terminal, gamma_cross.direction = True, 0
+    return gamma_cross
+
+
 def _apogee_event(r_t):
     def apogee(t, y):
         return apsis_crossing(y[0], y[2], y[3], r_t, MU_EQ314)
@@ -284,8 +310,8 @@ def fly_from_state(state: InPlaneState, m0: float, m_burnout: float, thrust: Sta
                    orbit_altitude: float, steering_aoa: Sequence[float] = (),
                    steering_duration: Sequence[float] = (), coast_floor_altitude: float = 80e3,
                    keep_history: bool = True, t_offset: float = 0.0, heading: float = 0.0,
-                   inclination: float = math.nan, triangle: VelocityTriangle | None = None
-                   ) -> UpperStageResult:
+                   inclination: float = math.nan, triangle: VelocityTriangle | None = None,
+                   steering_end_gamma: Sequence[float] = ()) -> UpperStageResult:
     """Burn 1 -> coast to apogee -> burn 2 from an inertial in-plane ``state`` (section 3.2).
 
     ``m0`` is the mass at staging, ``m_burnout`` the dry + payload mass; time histories
@@ -306,13 +332,15 @@ def fly_from_state(state: InPlaneState, m0: float, m_burnout: float, thrust: Sta
     # ---- burn 1: steering steps, then alpha = 0, until the apogee reaches the target
     apogee = _apogee_event(r_t)
     done = apsis_crossing(y[0], y[2], y[3], r_t) >= 0.0  # already on an orbit reaching the target
-    steps = [(a, d) for a, d in zip(steering_aoa, steering_duration) if d > 0.0]
-    steps.append((0.0, math.inf))
-    for alpha, dur in steps:
+    ends = tuple(steering_end_gamma) or (math.nan,) * len(steering_aoa)
+    steps = [(a, d, g) for a, d, g in zip(steering_aoa, steering_duration, ends) if d > 0.0]
+    steps.append((0.0, math.inf, math.nan))
+    for alpha, dur, gamma_end in steps:
         if done:
             break
         t_end = min(t + dur, t_cap)
-        sol = fl.integrate("burn 1", alpha, T, t, y, t_end, [apogee] + fl.burn_events())
+        events = [apogee] + ([_gamma_event(gamma_end)] if not math.isnan(gamma_end) else [])
+        sol = fl.integrate("burn 1", alpha, T, t, y, t_end, events + fl.burn_events())
         fl.check_burn(sol, "burn 1")
         t, y = sol.t[-1], sol.y[:, -1]
         done = sol.t_events[0].size > 0
@@ -387,7 +415,8 @@ def simulate_upper_stage(inputs: UpperStageInputs, keep_history: bool = True) ->
     m0 = m_burnout + inputs.propellant_mass
     return fly_from_state(state0, m0, m_burnout, inputs.thrust, inputs.orbit_altitude,
                           inputs.steering_aoa, inputs.steering_duration, inputs.coast_floor_altitude,
-                          keep_history, st.time, tri.inertial_azimuth, inputs.orbit_inclination, tri)
+                          keep_history, st.time, tri.inertial_azimuth, inputs.orbit_inclination, tri,
+                          inputs.steering_end_gamma)
 
 
 def _result(y, times, fl, state0, thrust, m0, m_burnout, inclination, tri, t_offset) -> UpperStageResult:
