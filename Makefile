@@ -5,7 +5,7 @@ PY      = $(VENV)/bin/python
 PIP     = $(VENV)/bin/pip
 CASE   ?= cases/baseline.toml
 
-.PHONY: run test test-slow bench venv clean studies
+.PHONY: run test test-slow bench venv clean studies investigations
 
 $(VENV)/bin/activate:
 	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "$(PYTHON) not found; set PYTHON=python3"; exit 1; }
@@ -42,6 +42,12 @@ test-slow: $(VENV)/.installed-test
 # The thesis studies of cases/studies/ -> reports/reproduction.md and reports/figures/
 studies: $(VENV)/.installed
 	$(VENV)/bin/tsto reproduce
+
+# The runs behind the baseline's known misses (cases/investigations/, about 20 s) -> out/
+investigations: $(VENV)/.installed
+	$(VENV)/bin/tsto doe cases/investigations/ascent_drag_gap.toml
+	$(VENV)/bin/tsto doe cases/investigations/reentry_inputs_scan.toml
+	$(VENV)/bin/tsto run cases/investigations/baseline_zero_lift_hold.toml
 
 bench: $(VENV)/.installed
 	for b in benchmarks/bench_*.py; do $(PY) $$b || exit 1; done
