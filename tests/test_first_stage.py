@@ -247,12 +247,22 @@ def zero_lift():
     return simulate_first_stage(inp)
 
 
-def test_zero_lift_hold_staging_velocity(zero_lift):
+def test_zero_lift_hold_staging_velocity_and_drag_loss(zero_lift, baseline):
+    """The two criteria the default misses (1864.5 m/s, 198.2 m/s) pass with this reading;
+    the extra drag loss is the held subsonic base drag (about +0.026 on S_ref above M 1)."""
     assert zero_lift.staging.velocity == pytest.approx(TABLE_4_2["flight_velocity"], rel=0.05)
+    assert zero_lift.delta_v.aerodynamic_loss == pytest.approx(TABLE_4_2["aerodynamic_loss"], rel=0.15)
+    extra = zero_lift.delta_v.aerodynamic_loss - baseline.delta_v.aerodynamic_loss
+    assert 35.0 < extra < 60.0
+    # the same total (same masses and Isp): the staging speed falls by the extra losses
+    lost = (baseline.staging.velocity - zero_lift.staging.velocity)
+    gained = sum(getattr(zero_lift.delta_v, k) - getattr(baseline.delta_v, k)
+                 for k in ("gravity_loss", "aerodynamic_loss", "pressure_loss", "steering_loss"))
+    assert lost == pytest.approx(gained, rel=0.02)
 
 
-@pytest.mark.parametrize("loss", ["gravity_loss", "aerodynamic_loss", "pressure_loss"])
-def test_zero_lift_hold_losses(zero_lift, loss):
+@pytest.mark.parametrize("loss", ["gravity_loss", "pressure_loss"])
+def test_zero_lift_hold_other_losses(zero_lift, loss):
     assert getattr(zero_lift.delta_v, loss) == pytest.approx(TABLE_4_2[loss], rel=0.15)
 
 

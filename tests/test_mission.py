@@ -223,3 +223,26 @@ def test_steering_end_angle_through_the_mission_and_as_design_variable(tmp_path,
                    'name = "upper_stage.steering[0].end_flight_path_angle_deg"\nlower = 20\nupper = 40\n')
     assert cli_main(["optimize", str(bad), "--out", str(tmp_path / "o")]) == 2
     assert "has no end_flight_path_angle_deg" in capsys.readouterr().err
+    beyond = tmp_path / "beyond.toml"
+    beyond.write_text(f'extends = "{opt}"\n[[optimize.design_variables]]\n'
+                      'name = "upper_stage.steering[5].aoa_deg"\nlower = -20\nupper = 0\n')
+    assert cli_main(["optimize", str(beyond), "--out", str(tmp_path / "o2")]) == 2
+    assert "the case has only 2 upper_stage.steering steps" in capsys.readouterr().err
+
+
+def test_design_variable_bounds_must_be_allowed_case_values(tmp_path, capsys):
+    opt = (CASES / "optimize_baseline.toml").as_posix()
+    bad = tmp_path / "wide.toml"
+    bad.write_text(f'extends = "{opt}"\n[[optimize.design_variables]]\n'
+                   'name = "staging_flight_path_angle_deg"\nlower = 60\nupper = 95\n')
+    assert cli_main(["optimize", str(bad), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "bound 95" in err and "staging_flight_path_angle_deg" in err and "90" in err
+
+
+def test_override_of_a_missing_list_entry_names_the_key():
+    from tsto_mdo.case import CaseError
+    base = load_case(CASES / "baseline.toml")
+    with pytest.raises(CaseError, match=r"upper_stage.steering\[5\].aoa_deg: index \[5\] out of range, "
+                       r"the case has 2 entries in upper_stage.steering"):
+        with_overrides(base, {"upper_stage.steering[5].aoa_deg": -10.0})

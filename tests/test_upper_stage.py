@@ -214,11 +214,47 @@ def test_end_angle_keeps_a_slow_staging_flyable():
     assert res.propellant_remaining == pytest.approx(nominal.propellant_remaining, abs=5.0)
 
 
+def test_end_angle_counts_only_crossings_from_the_starting_side():
+    """A step starting at (or a hair past) its end angle: skipped, or flown its whole
+    duration when the angle moves away, never decided by rounding. Here step 2 (-33 deg
+    for 100 s) starts at 40 deg, where step 1 ended, with the same end angle: skipped."""
+    steer = ((-33.0, 400.0), (-33.0, 100.0), (10.0, 400.0))
+    one = simulate_upper_stage(inputs(steering=((-33.0, 400.0), (10.0, 400.0)),
+                                      steering_end_gamma=(math.radians(40.0), math.nan)),
+                               keep_history=False)
+    same = simulate_upper_stage(inputs(steering=steer, steering_end_gamma=(
+        math.radians(40.0), math.radians(40.0), math.nan)), keep_history=False)
+    assert same.propellant_remaining == pytest.approx(one.propellant_remaining, abs=1e-6)
+    # end angles just either side of the staging angle (1e-6 rad, outside the 1e-9 rad
+    # "already there" band): the -33 deg step falls away from the one above (flies its
+    # 150 s: the nominal flight); a leading -20 deg step reaches the one below within
+    # milliseconds (the nominal flight again)
+    g0 = simulate_upper_stage(inputs(), keep_history=True).history.gamma[0]
+    full = simulate_upper_stage(inputs(), keep_history=False).propellant_remaining
+    above = simulate_upper_stage(inputs(steering_end_gamma=(g0 + 1e-6, math.nan)), keep_history=False)
+    below = simulate_upper_stage(inputs(steering=((-20.0, 400.0),) + BASELINE_STEERING,
+                                        steering_end_gamma=(g0 - 1e-6, math.nan, math.nan)),
+                                 keep_history=False)
+    assert above.propellant_remaining == pytest.approx(full, abs=1e-6)
+    assert below.propellant_remaining == pytest.approx(full, abs=0.01)
+    assert below.burn1_duration == pytest.approx(above.burn1_duration, abs=0.01)
+
+
 def test_end_angle_length_and_range_checked():
     with pytest.raises(ValueError, match="steering_end_gamma"):
         inputs(steering_end_gamma=(0.3,))
     with pytest.raises(ValueError, match="end flight-path angle"):
         inputs(steering_end_gamma=(2.0, math.nan))
+    state = InPlaneState(radius=R_EARTH + 80e3, range_angle=0.0, velocity=2000.0,
+                         flight_path_angle=1.0)
+    with pytest.raises(ValueError, match="equally long"):
+        fly_from_state(state, 6558.0, 558.0, THRUST, 600e3, steering_aoa=(0.1, 0.2),
+                       steering_duration=(10.0, 10.0), steering_end_gamma=(0.5,))
+    from tsto_mdo.components.upper_stage_trajectory import UpperStageTrajectory
+    p = om.Problem()
+    p.model.add_subsystem("us", UpperStageTrajectory(n_steps=2, end_on_gamma=(True,)))
+    with pytest.raises(ValueError, match="end_on_gamma has 1 entries for 2 steering steps"):
+        p.setup()
 
 
 # ------------------------------------------------------------------ OpenMDAO component

@@ -592,13 +592,17 @@ def with_overrides(config: CaseConfig, overrides: dict[str, Any]) -> CaseConfig:
     for dotted, value in overrides.items():
         node: Any = raw
         parts = dotted.replace("]", "").replace("[", ".").split(".")
-        for part in parts[:-1]:
-            node = node[int(part)] if isinstance(node, list) else node.setdefault(part, {})
-        last = parts[-1]
-        if isinstance(node, list):
-            node[int(last)] = value
-        else:
-            node[last] = value
+        for k, part in enumerate(parts):
+            if isinstance(node, list):
+                if not (part.isdigit() and int(part) < len(node)):
+                    where = ".".join(parts[:k]) or dotted
+                    raise CaseError(f"{dotted}: index [{part}] out of range, the case has "
+                                    f"{len(node)} entries in {where}")
+                part = int(part)
+            if k == len(parts) - 1:
+                node[part] = value
+            else:
+                node = node[part] if isinstance(node, list) else node.setdefault(part, {})
     new = _build(CaseConfig, raw)
     return dataclasses.replace(new, source=config.source)
 

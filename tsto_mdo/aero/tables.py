@@ -127,6 +127,7 @@ def build_aero_table(geom: AeroGeometry, config_aero, uncertainty, *, use_cache:
         "notch_ratio": sup.notch_ratio,
         "weight_newton": np.concatenate([zeros, sup.weight_newton]),
         "weight_arrow": np.concatenate([zeros, sup.weight_arrow]),
+        "supersonic_friction_hold": config_aero.supersonic_friction_hold,
         "timing_s": {"subsonic": t1 - t0, "supersonic": t2 - t1},
     }
     table = AeroTable(mach=np.concatenate([m_sub, m_sup]), alpha_deg=alpha,

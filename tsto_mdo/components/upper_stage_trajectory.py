@@ -61,6 +61,9 @@ class UpperStageTrajectory(om.ExplicitComponent):
 
     def setup(self):
         n = self.options["n_steps"]
+        if len(self.options["end_on_gamma"]) not in (0, n):
+            raise ValueError(f"{self.msginfo}: end_on_gamma has {len(self.options['end_on_gamma'])} "
+                             f"entries for {n} steering steps (give one per step, or none)")
         for name, (units, default, _) in _SCALARS.items():
             self.add_input(name, default, units=units)
         # at least one entry so the variables exist; only the first n_steps are flown
@@ -124,8 +127,6 @@ class UpperStageTrajectory(om.ExplicitComponent):
 
     def _end_gamma(self, inputs) -> tuple[float, ...]:
         n, flags = self.options["n_steps"], self.options["end_on_gamma"]
-        if len(flags) not in (0, n):
-            raise ValueError(f"end_on_gamma has {len(flags)} entries for {n} steering steps")
         if not any(flags):
             return ()
         return tuple(float(g) if on else math.nan

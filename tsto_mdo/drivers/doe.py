@@ -16,7 +16,9 @@ Factors (``[[doe.factors]] name = ...``)
     optimizer's ``DESIGN_VARIABLES`` and a few more) are set by the DOEDriver on one problem;
     any other key (launch elevation, the drag uncertainty factors, fuselage layout, ...)
     changes options of the model, so the problem is rebuilt per distinct value from
-    ``with_overrides`` (cases are grouped so that each structure is built once).
+    ``with_overrides`` (cases are grouped so that each structure is built once). So is
+    ``upper_stage.steering[i].end_flight_path_angle_deg``: whether a step ends on an angle
+    at all is an option of the upper-stage component.
   * ``wing.aspect_ratio_factor`` f: every panel's span x sqrt(f) and root/tip chords
     / sqrt(f), so the wing area and every LE sweep stay fixed and AR becomes f AR (thesis 4.2.1).
   * ``wing.area_factor`` f: every panel's span and chords x sqrt(f): S becomes f S at fixed

@@ -155,18 +155,22 @@ def build_optimization_problem(config: CaseConfig, recorder_path: str | Path | N
     prob.driver = _make_driver(config)
     seen: dict[str, list[int]] = {}
     for dv in opt.design_variables:
-        path, units, index, _key = resolve_design_variable(dv.name)
-        if path == "upper_stage:steering_end_gamma":
-            steps = config.upper_stage.steering
-            if index >= len(steps) or steps[index].end_flight_path_angle_deg == "none":
-                raise CaseError(f"optimize.design_variables '{dv.name}': upper_stage.steering[{index}] "
-                                "has no end_flight_path_angle_deg; give it a starting value in the case")
-        elif path in ("upper_stage:steering_aoa", "upper_stage:steering_duration") \
-                and index >= len(config.upper_stage.steering):
+        path, units, index, key = resolve_design_variable(dv.name)
+        steps = config.upper_stage.steering
+        if path.startswith("upper_stage:steering_") and index >= len(steps):
             raise CaseError(f"optimize.design_variables '{dv.name}': the case has only "
-                            f"{len(config.upper_stage.steering)} upper_stage.steering steps")
+                            f"{len(steps)} upper_stage.steering steps")
+        if path == "upper_stage:steering_end_gamma" and steps[index].end_flight_path_angle_deg == "none":
+            raise CaseError(f"optimize.design_variables '{dv.name}': upper_stage.steering[{index}] "
+                            "has no end_flight_path_angle_deg; give it a starting value in the case")
         if dv.lower >= dv.upper:
             raise CaseError(f"optimize.design_variables '{dv.name}': lower {dv.lower} >= upper {dv.upper}")
+        for bound in (dv.lower, dv.upper):  # the optimizer may go anywhere in between
+            try:
+                with_overrides(config, {key: bound})
+            except (CaseError, ValueError) as exc:
+                raise CaseError(f"optimize.design_variables '{dv.name}': bound {bound} is outside "
+                                f"what the case allows ({exc})") from None
         ref0, ref = (dv.lower, dv.upper) if dv.ref == 0.0 else (0.0, dv.ref)
         if index is None:
             model.add_design_var(path, lower=dv.lower, upper=dv.upper, units=units, ref0=ref0, ref=ref)

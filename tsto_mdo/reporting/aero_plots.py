@@ -51,10 +51,12 @@ def plot_aero_table(table: AeroTable, path, machs=DEFAULT_PLOT_MACH, title: str 
     m = table.mach
     if {"cd0", "cd_friction", "cd_wave", "cd_base"} <= set(ex):
         ax.plot(m, ex["cd0"], "k-", lw=2, label="$C_{D_0}$ total")
-        ax.plot(m, ex["cd_friction"], "-", label="friction (held above M 1)")
-        sup = m > 1.0  # wave and base drag exist only in the supersonic model
+        held = ("friction + base at the last subsonic M" if ex.get("supersonic_friction_hold") == "zero_lift"
+                else "friction")
+        ax.plot(m, ex["cd_friction"], "-", label=f"friction (above M 1: {held}, held)")
+        sup = m > 1.0  # wave drag exists only in the supersonic model
         ax.plot(m[sup], np.asarray(ex["cd_wave"])[sup], "-", label="wave, Sears-Haack (Eq. 2.48)")
-        ax.plot(m[sup], np.asarray(ex["cd_base"])[sup], "-", label="base (Eq. 2.52)")
+        ax.plot(m, ex["cd_base"], "-", label="base (Hoerner below M 1, Eq. 2.52 above)")
     else:
         i0 = int(np.argmin(np.abs(a)))
         ax.plot(m, table.cd[:, i0], "k-", lw=2, label=r"$C_D(\alpha=0)$")

@@ -28,9 +28,10 @@ included here. The osculating elements use mu = g0 R_E^2, the parameter of the s
 gravity field, so a coast conserves them exactly.
 
 Flight: constant angle-of-attack steps (alpha, duration) flown from staging, alpha = 0
-after them; a step may also end at a located event "flight-path angle = gamma_end"
-(whichever comes first), so that a pitch-over stops at the same attitude for any staging
-state; burn 1 ends at the located event "osculating apogee = target radius";
+after them; a step may also end at a located event "flight-path angle = gamma_end",
+reached from the side the step starts on (whichever of that and its duration comes first;
+a step starting at its end angle is skipped), so that a pitch-over stops at the same
+attitude for any staging state; burn 1 ends at the located event "osculating apogee = target radius";
 coast to apogee (gamma = 0); burn 2 circularises at constant altitude: alpha holds
 gamma = 0 (sin alpha = m (g - V^2/r) / T, limited to 60 deg) and the burn ends at the
 located event "orbit energy = that of the circular target orbit", which at r = r_t,
@@ -291,11 +292,17 @@ class _Flight:
                 f"{MASS_FLOOR_FRACTION:.0%} of dry + payload mass without reaching the orbit")
 
 
-def _gamma_event(gamma_end):
-    """Terminal event: the flight-path angle crosses ``gamma_end`` (either direction)."""
+GAMMA_END_TOL = 1e-9  # a step starting this close to its end angle [rad] is skipped
+
+
+def _gamma_event(gamma_end, gamma_start):
+    """Terminal event: the flight-path angle reaches ``gamma_end`` from the side it
+    started on (``gamma_start``), so a step starting just past the angle does not end on
+    rounding; the caller skips a step that starts at its end angle."""
     def gamma_cross(t, y):
         return y[3] - gamma_end
-    gamma_cross.terminal, gamma_cross.direction = True, 0
+    gamma_cross.terminal = True
+    gamma_cross.direction = -1 if gamma_start > gamma_end else 1
     return gamma_cross
 
 
@@ -333,13 +340,19 @@ def fly_from_state(state: InPlaneState, m0: float, m_burnout: float, thrust: Sta
     apogee = _apogee_event(r_t)
     done = apsis_crossing(y[0], y[2], y[3], r_t) >= 0.0  # already on an orbit reaching the target
     ends = tuple(steering_end_gamma) or (math.nan,) * len(steering_aoa)
+    if not len(steering_aoa) == len(steering_duration) == len(ends):
+        raise ValueError(f"steering: {len(steering_aoa)} angles, {len(steering_duration)} durations "
+                         f"and {len(ends)} end angles; they must be equally long (end angles may be empty)")
     steps = [(a, d, g) for a, d, g in zip(steering_aoa, steering_duration, ends) if d > 0.0]
     steps.append((0.0, math.inf, math.nan))
     for alpha, dur, gamma_end in steps:
         if done:
             break
+        ends_on_gamma = not math.isnan(gamma_end)
+        if ends_on_gamma and abs(y[3] - gamma_end) < GAMMA_END_TOL:
+            continue  # already at the step's end angle: nothing to fly
         t_end = min(t + dur, t_cap)
-        events = [apogee] + ([_gamma_event(gamma_end)] if not math.isnan(gamma_end) else [])
+        events = [apogee] + ([_gamma_event(gamma_end, y[3])] if ends_on_gamma else [])
         sol = fl.integrate("burn 1", alpha, T, t, y, t_end, events + fl.burn_events())
         fl.check_burn(sol, "burn 1")
         t, y = sol.t[-1], sol.y[:, -1]
