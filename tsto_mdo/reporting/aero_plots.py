@@ -51,9 +51,8 @@ def plot_aero_table(table: AeroTable, path, machs=DEFAULT_PLOT_MACH, title: str 
     m = table.mach
     if {"cd0", "cd_friction", "cd_wave", "cd_base"} <= set(ex):
         ax.plot(m, ex["cd0"], "k-", lw=2, label="$C_{D_0}$ total")
-        held = ("friction + base at the last subsonic M" if ex.get("supersonic_friction_hold") == "zero_lift"
-                else "friction")
-        ax.plot(m, ex["cd_friction"], "-", label=f"friction (above M 1: {held}, held)")
+        held = "+ subsonic base, " if ex.get("supersonic_friction_hold") == "zero_lift" else ""
+        ax.plot(m, ex["cd_friction"], "-", label=f"friction ({held}held above M 1)")
         sup = m > 1.0  # wave drag exists only in the supersonic model
         ax.plot(m[sup], np.asarray(ex["cd_wave"])[sup], "-", label="wave, Sears-Haack (Eq. 2.48)")
         ax.plot(m, ex["cd_base"], "-", label="base (Hoerner below M 1, Eq. 2.52 above)")
@@ -68,8 +67,8 @@ def plot_aero_table(table: AeroTable, path, machs=DEFAULT_PLOT_MACH, title: str 
     ax.set_ylabel("$C_{D_0}$")
     ax.set_title("zero-lift drag build-up (cf. thesis Fig. 2.24)", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
-    ax.set_ylim(bottom=0.0)
-    ax.legend(fontsize=8, loc="center left")
+    ax.set_ylim(0.0, 1.6 * float(np.max(ex["cd0"] if "cd0" in ex else table.cd[:, i0])))
+    ax.legend(fontsize=8, loc="upper right")  # the headroom above the curves
     ax2 = ax.twinx()
     ax2.plot(m, ld_best, "r--", lw=1, label="max L/D")
     ax2.set_ylabel("max L/D", color="r")
