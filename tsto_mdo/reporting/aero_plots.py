@@ -50,15 +50,16 @@ def plot_aero_table(table: AeroTable, path, machs=DEFAULT_PLOT_MACH, title: str 
     ex = table.extra
     m = table.mach
     if {"cd0", "cd_friction", "cd_wave", "cd_base"} <= set(ex):
-        ax.plot(m, ex["cd0"], "k-", lw=2, label="$C_{D_0}$ total")
+        cd0_total = np.asarray(ex["cd0"], float)
+        ax.plot(m, cd0_total, "k-", lw=2, label="$C_{D_0}$ total")
         held = "+ subsonic base, " if ex.get("supersonic_friction_hold") == "zero_lift" else ""
         ax.plot(m, ex["cd_friction"], "-", label=f"friction ({held}held above M 1)")
         sup = m > 1.0  # wave drag exists only in the supersonic model
         ax.plot(m[sup], np.asarray(ex["cd_wave"])[sup], "-", label="wave, Sears-Haack (Eq. 2.48)")
         ax.plot(m, ex["cd_base"], "-", label="base (Hoerner below M 1, Eq. 2.52 above)")
     else:
-        i0 = int(np.argmin(np.abs(a)))
-        ax.plot(m, table.cd[:, i0], "k-", lw=2, label=r"$C_D(\alpha=0)$")
+        cd0_total = table.cd[:, int(np.argmin(np.abs(a)))]
+        ax.plot(m, cd0_total, "k-", lw=2, label=r"$C_D(\alpha=0)$")
     ax.axvline(1.0, color="grey", ls=":", lw=1)
     ax.set_xscale("log")
     ax.set_xticks([0.1, 0.2, 0.5, 1, 2, 5, 10, 20])
@@ -67,7 +68,7 @@ def plot_aero_table(table: AeroTable, path, machs=DEFAULT_PLOT_MACH, title: str 
     ax.set_ylabel("$C_{D_0}$")
     ax.set_title("zero-lift drag build-up (cf. thesis Fig. 2.24)", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
-    ax.set_ylim(0.0, 1.6 * float(np.max(ex["cd0"] if "cd0" in ex else table.cd[:, i0])))
+    ax.set_ylim(0.0, 1.6 * float(np.max(cd0_total)))
     ax.legend(fontsize=8, loc="upper right")  # the headroom above the curves
     ax2 = ax.twinx()
     ax2.plot(m, ld_best, "r--", lw=1, label="max L/D")
