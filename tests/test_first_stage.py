@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import time
 
 import numpy as np
 import openmdao.api as om
@@ -334,7 +333,6 @@ def test_property_completes_or_raises(baseline_inputs, angle, prop_factor):
     st_ = dataclasses.replace(baseline_inputs.settings, staging_flight_path_angle_deg=angle)
     inp = dataclasses.replace(baseline_inputs, settings=st_,
                               propellant_mass=baseline_inputs.propellant_mass * prop_factor)
-    t0 = time.perf_counter()
     try:
         res = simulate_first_stage(inp)
     except om.AnalysisError as exc:
@@ -344,7 +342,6 @@ def test_property_completes_or_raises(baseline_inputs, angle, prop_factor):
         assert np.all(np.isfinite(vals))
         assert np.all(np.isfinite(list(res.delta_v.as_dict().values())))
         assert math.degrees(res.staging.flight_path_angle) == pytest.approx(angle, abs=0.05)
-    assert time.perf_counter() - t0 < 20.0
 
 
 # ----------------------------------------------------------------------------- component

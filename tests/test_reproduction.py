@@ -1,21 +1,22 @@
 """Reproduction report: a row for every thesis number, and the signs of Tables 4.2-4.5.
 
-The thesis figures come from tests/data/thesis_tables.toml (a copy of the published tables).
+The thesis figures come from tsto_mdo/data/thesis_tables.toml (package data, a copy of the published tables).
 The sensitivity studies of Tables 4.2-4.5 (13 cases) run once per session.
 """
 from __future__ import annotations
 
 import math
-import tomllib
 from pathlib import Path
 
 import pytest
+
+from tsto_mdo.data import thesis_tables
 
 from tsto_mdo.reporting.comparison import (FS_BUDGET, SENSITIVITIES, US_BUDGET, build_tables,
                                            expected_row_count, markdown_table)
 
 ROOT = Path(__file__).resolve().parents[1]
-THESIS = tomllib.loads((Path(__file__).parent / "data" / "thesis_tables.toml").read_text())
+THESIS = thesis_tables()
 SIGN_STUDIES = {"aspect_ratio", "wing_area", "sweep", "staging_angle"}
 
 # Sign disagreements of the current model, each with its reason (strict: an agreement after

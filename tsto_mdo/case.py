@@ -97,8 +97,14 @@ class Fuselage:
     diameter_m: float = spec(2.4, lo=0.3, hi=10.0)
     layout: Literal["series", "parallel"] = spec("series")
     nose_length_to_diameter: float = spec(1.4, lo=0.5, hi=5.0)
-    # wing root trailing edge ahead of the fuselage base (places the wing for l_v, Eq. 2.31)
-    wing_root_te_to_base_m: float = spec(0.0, lo=0.0, hi=50.0)
+    # Wing position (the tail arm l_v of Eq. 2.31, the lattice, the wave-drag area
+    # distribution): the wing point named by wing_position_reference sits
+    # wing_position_to_base_m ahead of the fuselage base (physics.geometry.wing_root_te_to_base).
+    # "root_trailing_edge": the theoretical root's trailing edge (0 = flush, as the thesis's
+    # figures); "mac_quarter_chord": the MAC's quarter-chord point, a rule that keeps the
+    # wing's aerodynamic centre (and the tail arm) in place when the planform changes.
+    wing_position_reference: Literal["root_trailing_edge", "mac_quarter_chord"] = spec("root_trailing_edge")
+    wing_position_to_base_m: float = spec(0.0, lo=-20.0, hi=50.0)
 
 
 @section
@@ -290,9 +296,7 @@ class Aero:
     reference_altitude_m: float = spec(10000.0, lo=0.0, hi=30000.0)
     # Equivalent sand roughness for the friction cut-off Reynolds number (Raymer Tab. 12.5)
     surface_roughness_m: float = spec(6.34e-6, lo=0.0, hi=1e-3, lo_open=True)
-    # Wing theoretical-root trailing edge ahead of the fuselage base (0 = flush)
-    wing_te_offset_m: float = spec(0.0, lo=0.0, hi=50.0)
-    # Vortex-lattice mesh per half wing (AVL); defaults from the convergence study
+    # Vortex-lattice mesh per half model (AVL); defaults from the convergence study (avl.AVLMesh)
     vlm_wing_chordwise: int = spec(8, lo=2, hi=50)
     vlm_wing_spanwise: int = spec(16, lo=4, hi=100)
     vlm_body_chordwise: int = spec(12, lo=2, hi=60)
@@ -446,6 +450,16 @@ class CaseConfig:
 
 
 # --------------------------------------------------------------------------- loading
+# Keys that existed once and were removed: key path -> where the quantity is set now. One
+# name per quantity: a removed duplicate is refused with a pointer, never silently ignored.
+REMOVED_KEYS = {
+    "aero.wing_te_offset_m": "the wing position is set by first_stage.fuselage.wing_position_to_base_m "
+                             "and wing_position_reference",
+    "first_stage.fuselage.wing_root_te_to_base_m": "it is now first_stage.fuselage.wing_position_to_base_m "
+                                                   "with wing_position_reference = 'root_trailing_edge' (the default)",
+}
+
+
 def _merge(base: dict, over: dict) -> dict:
     """Tables merge key by key; everything else (arrays of tables included) replaces."""
     out = dict(base)
@@ -546,6 +560,8 @@ def _build(cls: type, raw: dict, prefix: str = "") -> Any:
     for key in raw:
         if key not in fields:
             path = f"{prefix}.{key}" if prefix else key
+            if path in REMOVED_KEYS:
+                raise CaseError(f"key '{path}' was removed: {REMOVED_KEYS[path]}")
             near = difflib.get_close_matches(key, list(fields), n=1, cutoff=0.6)
             hint = f"; did you mean '{near[0]}'?" if near else f"; valid keys: {', '.join(fields)}"
             raise CaseError(f"unknown key '{path}'{hint}")
@@ -600,7 +616,7 @@ def with_overrides(config: CaseConfig, overrides: dict[str, Any]) -> CaseConfig:
                                     f"{len(node)} entries in {where}")
                 part = int(part)
             if k == len(parts) - 1:
-                node[part] = value
+                node[part] = list(value) if isinstance(value, tuple) else value  # TOML arrays
             else:
                 node = node[part] if isinstance(node, list) else node.setdefault(part, {})
     new = _build(CaseConfig, raw)

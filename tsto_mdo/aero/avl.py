@@ -16,8 +16,9 @@ Model, built in Python from the AeroGeometry (no files):
 - Vertical tail: lies in the symmetry plane and carries no load at zero sideslip, so
   it is left out of the lattice (it enters the friction drag); the symmetric model is
   exact for it.
-- Wing placement: the wing's theoretical root trailing edge sits ``wing_te_offset_m``
-  ahead of the fuselage base (default 0: flush with the base, as the thesis figures).
+- Wing placement: the wing's theoretical root trailing edge sits
+  ``AeroGeometry.wing_root_te_to_base`` ahead of the fuselage base (the geometry model's
+  placement rule, ``first_stage.fuselage.wing_position_*``; 0 = flush, as the thesis figures).
 
 Mach enters through AVL's Prandtl-Glauert transformation. Per Mach, one solve at
 alpha = 0 gives C_L0 and dC_L/dalpha (AVL's own linear stability derivative) and one
@@ -36,7 +37,6 @@ optvl prints from Fortran; every call runs with stdout/stderr sent to /dev/null.
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import os
 import sys
 import threading
@@ -125,17 +125,6 @@ def validate_geometry(geom: AeroGeometry) -> None:
                          f"(span {np.sum(geom.spans)} m)")
 
 
-def geometry_key(geom: AeroGeometry, *extra) -> str:
-    """Hash of everything the lattice depends on."""
-    h = hashlib.sha1()
-    for arr in (geom.root_chords, geom.tip_chords, geom.spans, geom.le_sweeps,
-                geom.body.x, geom.body.area):
-        h.update(np.ascontiguousarray(np.asarray(arr, float)).tobytes())
-    h.update(np.array([geom.body.length, geom.body.diameter], float).tobytes())
-    h.update(repr(extra).encode())
-    return h.hexdigest()
-
-
 def _body_plate_sections(geom: AeroGeometry, n_sections: int, wing_root_x_le: float):
     """(y, x_le, chord) of the fuselage plate: half-width r(x) = sqrt(A(x)/pi) from the nose."""
     b = geom.body
@@ -152,7 +141,7 @@ def _body_plate_sections(geom: AeroGeometry, n_sections: int, wing_root_x_le: fl
 
 
 def build_input_dict(geom: AeroGeometry, mesh: AVLMesh = AVLMesh(), mach: float = 0.0,
-                     wing_te_offset_m: float = 0.0, fuselage: bool = True,
+                     fuselage: bool = True,
                      vertical_tail: bool = False) -> tuple[dict, dict]:
     """optvl input dictionary and the strip/vortex counts and area it must produce.
 
@@ -165,7 +154,7 @@ def build_input_dict(geom: AeroGeometry, mesh: AVLMesh = AVLMesh(), mach: float 
     validate_geometry(geom)
     pf = geom.planform
     r_side = 0.5 * geom.body.diameter if fuselage else 0.0
-    x0 = geom.body.length - wing_te_offset_m - pf.root_chord  # theoretical root LE
+    x0 = geom.wing_apex_x  # theoretical root LE
     if fuselage:
         ex = exposed_wing(geom.root_chords, geom.tip_chords, geom.spans, geom.le_sweeps, r_side)
         wy, wx, wc, wing_area = ex.y, x0 + ex.x_le, ex.chord, ex.total_area
@@ -237,19 +226,15 @@ class AVLBackend:
     _MAX_SOLVERS = 4
     _MAX_CACHE = 4096
 
-    def __init__(self, mesh: AVLMesh | None = None, wing_te_offset_m: float = 0.0,
-                 alpha_k_deg: float = 4.0, fuselage: bool = True, vertical_tail: bool = False):
+    def __init__(self, mesh: AVLMesh | None = None, alpha_k_deg: float = 4.0,
+                 fuselage: bool = True, vertical_tail: bool = False):
         self.mesh = mesh or AVLMesh()
-        if not (0.0 <= wing_te_offset_m < 1e3):
-            raise ValueError(f"wing_te_offset_m = {wing_te_offset_m}: must be in [0, 1000) m")
-        self.wing_te_offset_m = float(wing_te_offset_m)
         self.alpha_k_deg = float(alpha_k_deg)
         self.fuselage, self.vertical_tail = bool(fuselage), bool(vertical_tail)
 
     # ------------------------------------------------------------------ solver set-up
     def _key(self, geom):
-        return geometry_key(geom, self.mesh, self.wing_te_offset_m, self.alpha_k_deg,
-                            self.fuselage, self.vertical_tail)
+        return geom.fingerprint(self.mesh, self.alpha_k_deg, self.fuselage, self.vertical_tail)
 
     def solver(self, geom: AeroGeometry):
         """A validated OVLSolver for ``geom`` (kept for reuse: at most a few geometries)."""
@@ -259,8 +244,7 @@ class AVLBackend:
             return self._solvers[key]
         from optvl import OVLSolver
 
-        d, expected = build_input_dict(geom, self.mesh, 0.0, self.wing_te_offset_m,
-                                       self.fuselage, self.vertical_tail)
+        d, expected = build_input_dict(geom, self.mesh, 0.0, self.fuselage, self.vertical_tail)
         with quiet_fortran():
             s = OVLSolver(input_dict=d)
         counts = s.get_mesh_data()
@@ -380,8 +364,7 @@ class AVLBackend:
         import dataclasses
 
         def sections(g):
-            d, _ = build_input_dict(g, self.mesh, 0.0, self.wing_te_offset_m, self.fuselage,
-                                    self.vertical_tail)
+            d, _ = build_input_dict(g, self.mesh, 0.0, self.fuselage, self.vertical_tail)
             secs = {name: {key: np.asarray(surf[key], float) for key in ("xles", "yles", "zles", "chords")}
                     for name, surf in d["surfaces"].items()}
             return secs, float(d["Sref"]), {n: surf["nspans"].copy() for n, surf in d["surfaces"].items()}

@@ -48,12 +48,25 @@ def check_subsonic_mach(mach) -> np.ndarray:
     return m
 
 
+_INSTANCES: dict[tuple, VortexLatticeBackend] = {}
+
+
 def get_backend(name: str, **options) -> VortexLatticeBackend:
-    """The back end called ``name`` ("avl" or "vspaero"); options go to its constructor."""
+    """The back end called ``name`` ("avl" or "vspaero"); options go to its constructor.
+
+    One instance per (name, options) for the process, so that a back end's own caches
+    (solvers, polars per geometry and Mach) live across table builds.
+    """
+    key = (name, tuple(sorted(options.items())))
+    if key in _INSTANCES:
+        return _INSTANCES[key]
     if name == "avl":
         from .avl import AVLBackend
-        return AVLBackend(**options)
-    if name == "vspaero":
+        backend = AVLBackend(**options)
+    elif name == "vspaero":
         from .vspaero import VSPAeroBackend
-        return VSPAeroBackend(**options)
-    raise ValueError(f"aero back end {name!r} is unknown; allowed values are 'avl', 'vspaero'")
+        backend = VSPAeroBackend(**options)
+    else:
+        raise ValueError(f"aero back end {name!r} is unknown; allowed values are 'avl', 'vspaero'")
+    _INSTANCES[key] = backend
+    return backend

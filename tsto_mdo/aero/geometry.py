@@ -5,6 +5,8 @@ shape); the aero back ends and drag build-ups read only this object.
 """
 from __future__ import annotations
 
+import dataclasses
+import hashlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,11 +32,31 @@ class AeroGeometry:
     vt_le_sweep: float
     vt_thickness_to_chord: float
     body: BodyShape
+    # wing placement: theoretical root trailing edge ahead of the fuselage base [m] (0 = flush);
+    # the lattice, the body plate and the vehicle area distribution of the wave drag all read it
+    wing_root_te_to_base: float = 0.0
 
     @property
     def planform(self) -> Planform:
         return planform_properties(self.root_chords, self.tip_chords, self.spans, self.le_sweeps,
                                    self.thickness_to_chord, self.le_radius_to_chord)
+
+    @property
+    def wing_apex_x(self) -> float:
+        """Theoretical root leading edge, from the nose [m]."""
+        return float(self.body.length - self.wing_root_te_to_base
+                     - float(np.atleast_1d(self.root_chords)[0]))
+
+    def fingerprint(self, *extra) -> str:
+        """Hash of every field (body included) and of ``extra``: the one cache key of the aero code."""
+        h = hashlib.sha1()
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            parts = [getattr(v, g.name) for g in dataclasses.fields(v)] if f.name == "body" else [v]
+            for part in parts:
+                h.update(np.ascontiguousarray(np.asarray(part, float)).tobytes())
+        h.update(repr(extra).encode())
+        return h.hexdigest()
 
 
 def aero_geometry_from_case(config, body: BodyShape) -> AeroGeometry:
@@ -50,5 +72,17 @@ def aero_geometry_from_case(config, body: BodyShape) -> AeroGeometry:
         max_thickness_location=arr("max_thickness_location"),
         vt_root_chord=vt.root_chord_m, vt_tip_chord=vt.tip_chord_m, vt_span=vt.span_m,
         vt_le_sweep=np.radians(vt.le_sweep_deg), vt_thickness_to_chord=vt.thickness_to_chord,
-        body=body,
+        body=body, wing_root_te_to_base=case_wing_root_te_to_base(config),
     )
+
+
+def case_wing_root_te_to_base(config) -> float:
+    """The case's wing placement rule evaluated on its own planform (as the geometry component does)."""
+    from ..physics.geometry import wing_root_te_to_base
+    fs = config.first_stage
+    p = fs.wing.panels
+    arr = lambda name: np.array([getattr(q, name) for q in p], float)  # noqa: E731
+    pf = planform_properties(arr("root_chord_m"), arr("tip_chord_m"), arr("span_m"),
+                             np.radians(arr("le_sweep_deg")))
+    return float(wing_root_te_to_base(fs.fuselage.wing_position_reference, fs.fuselage.wing_position_to_base_m,
+                                      pf.root_chord, pf.x_le_mac, pf.mac))

@@ -214,10 +214,17 @@ def base_drag_from_friction(geom: AeroGeometry, mach, cd_fuselage_friction):
 
 
 def backend_options_from_case(aero_cfg) -> dict:
-    """Constructor options of the configured back end from the case's ``[aero]`` table."""
+    """Constructor options of the configured back end from the case's ``[aero]`` table
+    (the wing placement is part of the geometry, :class:`AeroGeometry`)."""
     if aero_cfg.backend == "avl":
         from .avl import AVLMesh
         return {"mesh": AVLMesh(aero_cfg.vlm_wing_chordwise, aero_cfg.vlm_wing_spanwise,
-                                aero_cfg.vlm_body_chordwise, aero_cfg.vlm_body_spanwise),
-                "wing_te_offset_m": aero_cfg.wing_te_offset_m}
+                                aero_cfg.vlm_body_chordwise, aero_cfg.vlm_body_spanwise)}
     return {}
+
+
+def subsonic_options_from_case(aero_cfg) -> dict:
+    """Keyword arguments of :func:`subsonic_coefficients` that the case's ``[aero]`` table sets."""
+    return {"backend": aero_cfg.backend, "backend_options": backend_options_from_case(aero_cfg),
+            "altitude_m": aero_cfg.reference_altitude_m, "roughness_m": aero_cfg.surface_roughness_m,
+            "include_base_drag": aero_cfg.include_base_drag}

@@ -17,15 +17,13 @@ model evaluations with an unchanged planform do not rebuild them.
 """
 from __future__ import annotations
 
-import dataclasses
-import hashlib
 import time
 from collections import OrderedDict
 
 import numpy as np
 
 from .geometry import AeroGeometry, aero_geometry_from_case
-from .subsonic import DEFAULT_REFERENCE_ALTITUDE_M, reference_reynolds_per_m, subsonic_coefficients
+from .subsonic import reference_reynolds_per_m, subsonic_coefficients, subsonic_options_from_case
 from .supersonic import supersonic_coefficients
 from .table import AeroTable
 
@@ -60,59 +58,42 @@ def mach_grids(config_aero) -> tuple[np.ndarray, np.ndarray]:
     return sub, sup
 
 
-def _key(geom: AeroGeometry, config_aero, uncertainty) -> str:
-    h = hashlib.sha1()
-    for f in dataclasses.fields(geom):
-        v = getattr(geom, f.name)
-        if f.name == "body":
-            for g in dataclasses.fields(v):
-                h.update(np.ascontiguousarray(np.asarray(getattr(v, g.name), float)).tobytes())
-        else:
-            h.update(np.ascontiguousarray(np.asarray(v, float)).tobytes())
-    h.update(repr(config_aero).encode())
-    h.update(repr(uncertainty).encode())
-    return h.hexdigest()
-
-
 def clear_cache() -> None:
     _CACHE.clear()
 
 
-def build_aero_table(geom: AeroGeometry, config_aero, uncertainty, *, use_cache: bool = True,
-                     subsonic_options: dict | None = None, wing_te_to_base_m: float = 0.0) -> AeroTable:
+def build_aero_table(geom: AeroGeometry, config_aero, uncertainty, *, use_cache: bool = True) -> AeroTable:
     """Whole-vehicle table on the case's Mach x alpha grid (subsonic + supersonic rows).
 
-    ``config_aero``: :class:`tsto_mdo.case.Aero`; ``uncertainty``:
-    :class:`tsto_mdo.case.Uncertainty`. ``extra`` holds the zero-lift build-up per Mach
-    (``cd0``, ``cd_friction``, ``cd_wave``, ``cd_base``; factors applied to ``cd0`` only),
-    ``cl_alpha`` [1/rad], the suction fraction ``k_t`` and the timings.
-    ``wing_te_to_base_m`` places the wing root trailing edge ahead of the fuselage base
-    (the vehicle area distribution of the wave drag; the subsonic back end takes its own
-    placement through ``subsonic_options``).
+    The one builder of the aero tables: the mission's Aerodynamics component, ``tsto aero``
+    and the studies all call it. ``config_aero``: :class:`tsto_mdo.case.Aero` (back end,
+    mesh, Reynolds reference altitude, roughness, grids, bridging); ``uncertainty``:
+    :class:`tsto_mdo.case.Uncertainty`; the wing placement is ``geom.wing_root_te_to_base``.
+    ``extra`` holds the zero-lift build-up per Mach (``cd0``, ``cd_friction``, ``cd_wave``,
+    ``cd_base``; factors applied to ``cd0`` only), ``cl_alpha`` [1/rad], the suction
+    fraction ``k_t`` and the timings.
     """
-    key = _key(geom, config_aero, uncertainty) + repr(subsonic_options) + repr(wing_te_to_base_m)
+    key = geom.fingerprint(config_aero, uncertainty)
     if use_cache and key in _CACHE:
         _CACHE.move_to_end(key)
         return _CACHE[key]
     m_sub, m_sup = mach_grids(config_aero)
     alpha = alpha_grid(config_aero)
     t0 = time.perf_counter()
-    sub = subsonic_coefficients(geom, m_sub, alpha, backend=config_aero.backend,
-                                cd0_factor=uncertainty.cd0_subsonic,
+    sub = subsonic_coefficients(geom, m_sub, alpha, cd0_factor=uncertainty.cd0_subsonic,
                                 cdi_factor=uncertainty.cdi_subsonic,
-                                include_base_drag=config_aero.include_base_drag,
-                                **(subsonic_options or {}))
+                                **subsonic_options_from_case(config_aero))
     t1 = time.perf_counter()
     cd_f_hold = supersonic_friction_hold(sub, config_aero.supersonic_friction_hold)
     sup = supersonic_coefficients(
-        geom, m_sup, alpha, cd_friction=cd_f_hold, reynolds_per_m=_supersonic_reynolds(m_sup, subsonic_options),
+        geom, m_sup, alpha, cd_friction=cd_f_hold, reynolds_per_m=reference_reynolds_per_m(m_sup, config_aero.reference_altitude_m),
         include_base_drag=config_aero.include_base_drag,
         cd0_factor=uncertainty.cd0_supersonic, cdi_factor=uncertainty.cdi_supersonic,
         k_newton=config_aero.bridge_k_newton, k_arrow=config_aero.bridge_k_arrow,
         mach_mid_newton=config_aero.bridge_mach_mid_newton,
         mach_mid_arrow=config_aero.bridge_mach_mid_arrow,
         wave_drag_area=config_aero.wave_drag_area, wave_drag_mach_hold=config_aero.wave_drag_mach_hold,
-        wing_apex_x=geom.body.length - wing_te_to_base_m - float(np.atleast_1d(geom.root_chords)[0]))
+        wing_apex_x=geom.wing_apex_x)
     t2 = time.perf_counter()
     zeros = np.zeros_like(m_sub)
     cd0_sub = np.asarray(sub.cd0, float)
@@ -157,17 +138,7 @@ def supersonic_friction_hold(sub, mode: str) -> float:
     raise ValueError(f"aero.supersonic_friction_hold = {mode!r}: allowed 'friction', 'zero_lift'")
 
 
-def _supersonic_reynolds(mach, subsonic_options):
-    """Unit Reynolds number [1/m] for the supersonic suction analogy: the subsonic model's
-    reference condition (standard atmosphere at its reference altitude, flown at M)."""
-    opts = subsonic_options or {}
-    if opts.get("reynolds_per_m") is not None:
-        return float(np.atleast_1d(np.asarray(opts["reynolds_per_m"], float))[-1])
-    return reference_reynolds_per_m(mach, opts.get("altitude_m", DEFAULT_REFERENCE_ALTITUDE_M))
-
-
 def build_aero_table_from_case(config, body, **kwargs) -> AeroTable:
     """Table of a case config's first stage with the fuselage ``body`` (a BodyShape)."""
-    geom = aero_geometry_from_case(config, body)
-    kwargs.setdefault("wing_te_to_base_m", config.first_stage.fuselage.wing_root_te_to_base_m)
-    return build_aero_table(geom, config.aero, config.uncertainty, **kwargs)
+    return build_aero_table(aero_geometry_from_case(config, body), config.aero, config.uncertainty,
+                            **kwargs)

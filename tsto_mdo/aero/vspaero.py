@@ -109,11 +109,11 @@ class VSPAeroBackend:
         return cl0, cla, k
 
     def polar(self, geom: AeroGeometry, mach) -> VLMPolar:
-        from .avl import geometry_key, validate_geometry  # same validation and cache key
+        from .avl import validate_geometry  # same validation as AVL
 
         m = check_subsonic_mach(mach)
         validate_geometry(geom)
-        key = geometry_key(geom, "vspaero", self.wake_iterations)
+        key = geom.fingerprint("vspaero", self.wake_iterations)
         out = np.empty((m.size, 3))
         built = False
         for i, mi in enumerate(m):

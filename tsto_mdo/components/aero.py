@@ -22,6 +22,25 @@ from ..aero.geometry import AeroGeometry
 from ..aero.tables import alpha_grid, build_aero_table, mach_grids
 from ..physics.geometry import body_shape
 
+# The component's inputs -> the Vehicle group's promoted outputs (one list for every model
+# that holds the component: the mission and the vehicle-plus-aero chain of `tsto aero`)
+AERO_INPUT_PROMOTES = [
+    ("wing_root_chord", "wing:panels:root_chord"), ("wing_tip_chord", "wing:panels:tip_chord"),
+    ("wing_span", "wing:panels:span"), ("wing_le_sweep", "wing:panels:le_sweep"),
+    ("wing_thickness_to_chord", "wing:panels:thickness_to_chord"),
+    ("wing_le_radius_to_chord", "wing:panels:le_radius_to_chord"),
+    ("wing_max_thickness_location", "wing:panels:max_thickness_location"),
+    ("vt_thickness_to_chord", "vertical_tail:thickness_to_chord"),
+    ("vt_root_chord", "vertical_tail:root_chord"), ("vt_tip_chord", "vertical_tail:tip_chord"),
+    ("vt_span", "vertical_tail:span"), ("vt_le_sweep", "vertical_tail:le_sweep"),
+    ("fuselage_length", "fuselage:length"), ("nose_length", "fuselage:nose_length"),
+    ("fuselage_section_area", "fuselage:section_area"),
+    ("fuselage_section_perimeter", "fuselage:section_perimeter"),
+    ("wing_root_te_to_base", "fuselage:wing_root_te_to_base"),
+]
+AERO_OUTPUT_PROMOTES = [(n, f"aero:{n}") for n in (
+    "s_ref", "CL", "CD", "CD0", "max_lift_to_drag", "alpha_max_lift_to_drag", "max_lift_to_drag_subsonic")]
+
 
 class Aerodynamics(om.ExplicitComponent):
     """Aero tables from geometry (Eq. 2.33-2.66 via :func:`tsto_mdo.aero.tables.build_aero_table`)."""
@@ -55,6 +74,8 @@ class Aerodynamics(om.ExplicitComponent):
         self.add_input("nose_length", 3.36, units="m")
         self.add_input("fuselage_section_area", 0.25 * np.pi * 2.4**2, units="m**2")
         self.add_input("fuselage_section_perimeter", np.pi * 2.4, units="m")
+        self.add_input("wing_root_te_to_base", 0.0, units="m",
+                       desc="wing theoretical root trailing edge ahead of the fuselage base")
         self.add_output("CL", np.zeros((n_m, n_a)), desc="lift coefficient on S_ref, rows Mach")
         self.add_output("CD", np.ones((n_m, n_a)), desc="drag coefficient on S_ref")
         self.add_output("CD0", np.ones(n_m), desc="zero-lift drag per Mach (factors applied)")
@@ -79,7 +100,8 @@ class Aerodynamics(om.ExplicitComponent):
             max_thickness_location=inputs["wing_max_thickness_location"].copy(),
             vt_root_chord=float(inputs["vt_root_chord"][0]), vt_tip_chord=float(inputs["vt_tip_chord"][0]),
             vt_span=float(inputs["vt_span"][0]), vt_le_sweep=float(np.radians(inputs["vt_le_sweep"][0])),
-            vt_thickness_to_chord=float(inputs["vt_thickness_to_chord"][0]), body=body)
+            vt_thickness_to_chord=float(inputs["vt_thickness_to_chord"][0]), body=body,
+            wing_root_te_to_base=float(inputs["wing_root_te_to_base"][0]))
 
     def compute(self, inputs, outputs):
         try:

@@ -63,6 +63,8 @@ class GeometryComp(om.ExplicitComponent):
         self.add_input("wing:root_chord", 5.0, units="m")
         self.add_input("wing:x_le_mac", 2.0, units="m")
         self.add_input("wing:mac", 4.0, units="m")
+        self.add_input("fuselage:wing_position_to_base", fs.fuselage.wing_position_to_base_m, units="m",
+                       desc="the case's wing reference point ahead of the fuselage base")
         vt = fs.vertical_tail
         self.add_input("vertical_tail:root_chord", vt.root_chord_m, units="m")
         self.add_input("vertical_tail:tip_chord", vt.tip_chord_m, units="m")
@@ -74,6 +76,8 @@ class GeometryComp(om.ExplicitComponent):
         self.add_output("fuselage:x", np.linspace(0.0, 1.0, n), units="m", desc="stations from the nose")
         self.add_output("fuselage:area_distribution", np.ones(n), units="m**2", desc="cross-section at x")
         self.add_output("vertical_tail:arm", 1.0, units="m", desc="l_v of Eq. 2.31")
+        self.add_output("fuselage:wing_root_te_to_base", 0.0, units="m",
+                        desc="wing theoretical root trailing edge ahead of the fuselage base")
         self.declare_partials("*", "*", method="cs")
 
     def _evaluate(self, inputs):
@@ -97,16 +101,20 @@ class GeometryComp(om.ExplicitComponent):
         x, area, perim = geo.body_distribution(out["length"], out["nose_length"], out["section_area"],
                                                out["section_perimeter"], self.options["n_stations"])
         volume, wetted = geo.body_integrals(x, area, perim)
+        te_to_base = geo.wing_root_te_to_base(fs.fuselage.wing_position_reference,
+                                              inputs["fuselage:wing_position_to_base"][0],
+                                              inputs["wing:root_chord"][0], inputs["wing:x_le_mac"][0],
+                                              inputs["wing:mac"][0])
         arm = geo.wing_tail_arm(out["length"], inputs["wing:root_chord"][0], inputs["wing:x_le_mac"][0],
                                 inputs["wing:mac"][0], inputs["vertical_tail:root_chord"][0],
                                 inputs["vertical_tail:tip_chord"][0], inputs["vertical_tail:span"][0],
                                 inputs["vertical_tail:le_sweep"][0] * (np.pi / 180.0),
-                                fs.fuselage.wing_root_te_to_base_m, fs.vertical_tail.root_te_to_base_m)
-        return out, x, area, volume, wetted, arm
+                                te_to_base, fs.vertical_tail.root_te_to_base_m)
+        return out, x, area, volume, wetted, arm, te_to_base
 
     def compute(self, inputs, outputs):
         try:
-            out, x, area, volume, wetted, arm = self._evaluate(inputs)
+            out, x, area, volume, wetted, arm, te_to_base = self._evaluate(inputs)
         except ValueError as exc:
             raise om.AnalysisError(f"geometry: {exc}") from None
         for st in ("first_stage", "upper_stage"):
@@ -126,3 +134,4 @@ class GeometryComp(om.ExplicitComponent):
             raise om.AnalysisError(f"geometry: vertical tail quarter-chord point is not aft of the wing's "
                                    f"(l_v = {np.real(arm):.3f} m); move the tail aft or the wing forward")
         outputs["vertical_tail:arm"] = arm
+        outputs["fuselage:wing_root_te_to_base"] = te_to_base

@@ -3,7 +3,7 @@ reports/reproduction.md -- each thesis table beside ours -- with the studies' fi
 
 One command regenerates everything: the sweeps are re-run from scratch by default (the
 model changes as it is calibrated; ``--resume`` keeps earlier records), the tables are
-rebuilt from the thesis figures in tests/data/thesis_tables.toml, the PNGs are written to
+rebuilt from the thesis figures shipped as package data (tsto_mdo/data/thesis_tables.toml), the PNGs are written to
 reports/figures/.
 """
 from __future__ import annotations
@@ -15,11 +15,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..case import load_case
+from ..data import thesis_tables
 from ..reporting.comparison import build_tables, markdown_table
 from .doe import DoeResult, resolve_case, run_doe
 
 REPO = Path(__file__).resolve().parents[2]
-THESIS_TABLES = REPO / "tests" / "data" / "thesis_tables.toml"
 
 # study file stem -> (title, the thesis tables it reproduces, budget stage(s) to plot)
 STUDIES = {
@@ -49,7 +49,10 @@ class ReproduceResult:
 
 
 def load_thesis(path: str | Path | None = None) -> dict:
-    with open(path or THESIS_TABLES, "rb") as fh:
+    """The thesis figures: the package's copy, or the TOML file ``path``."""
+    if path is None:
+        return thesis_tables()
+    with open(path, "rb") as fh:
         return tomllib.load(fh)
 
 
@@ -207,7 +210,7 @@ def write_report(results: dict, tables: dict, figures: dict, path: Path) -> Path
         "do not edit by hand: re-run the command after any model change.",
         "",
         "Each thesis table is set beside our result: *thesis* is the published number "
-        "(tests/data/thesis_tables.toml), *ours* the model's, *diff %* = (ours - thesis) / thesis. "
+        "(tsto_mdo/data/thesis_tables.toml), *ours* the model's, *diff %* = (ours - thesis) / thesis. "
         "Sensitivity tables also give the change from each study's own baseline and whether its "
         "sign agrees with the thesis. Rows of a failed case show n/a with the reason; no thesis "
         "number is left out. Thrust and Isp are compared as vacuum values (see cases/baseline.toml).",

@@ -38,11 +38,11 @@ import openmdao.api as om
 
 from ..aero.tables import alpha_grid, mach_grids
 from ..case import CaseConfig, CaseError
-from ..components.aero import Aerodynamics
+from ..components.aero import AERO_INPUT_PROMOTES, AERO_OUTPUT_PROMOTES, Aerodynamics
 from ..components.first_stage_trajectory import FirstStageTrajectoryComp
 from ..components.upper_stage_trajectory import UpperStageTrajectory
 from ..trajectory.upper_stage import steering_end_gamma, target_inclination
-from .vehicle import Vehicle, vehicle_input_defaults
+from .vehicle import Vehicle, aero_only_input_defaults, vehicle_input_defaults
 
 # Model outputs the case may constrain: name -> (promoted path, units)
 CONSTRAINTS = {
@@ -122,19 +122,6 @@ _FS_TRAJ_OUTPUTS = ["staging_time", "staging_altitude", "staging_velocity", "sta
                     "landing_ground_run", "takeoff_ground_run",
                     "delta_v_flight_velocity", "delta_v_gravity_loss", "delta_v_aerodynamic_loss",
                     "delta_v_pressure_loss", "delta_v_steering_loss", "delta_v_total"]
-_AERO_INPUTS = [
-    ("wing_root_chord", "wing:panels:root_chord"), ("wing_tip_chord", "wing:panels:tip_chord"),
-    ("wing_span", "wing:panels:span"), ("wing_le_sweep", "wing:panels:le_sweep"),
-    ("wing_thickness_to_chord", "wing:panels:thickness_to_chord"),
-    ("wing_le_radius_to_chord", "wing:panels:le_radius_to_chord"),
-    ("wing_max_thickness_location", "wing:panels:max_thickness_location"),
-    ("vt_thickness_to_chord", "vertical_tail:thickness_to_chord"),
-    ("vt_root_chord", "vertical_tail:root_chord"), ("vt_tip_chord", "vertical_tail:tip_chord"),
-    ("vt_span", "vertical_tail:span"), ("vt_le_sweep", "vertical_tail:le_sweep"),
-    ("fuselage_length", "fuselage:length"), ("nose_length", "fuselage:nose_length"),
-    ("fuselage_section_area", "fuselage:section_area"),
-    ("fuselage_section_perimeter", "fuselage:section_perimeter"),
-]
 _US_TRAJ_INPUTS = [
     ("staging_time", "first_stage:staging_time"), ("staging_altitude", "first_stage:staging_altitude"),
     ("staging_velocity", "first_stage:staging_velocity"),
@@ -171,11 +158,7 @@ class Mission(om.Group):
         aero = flight.add_subsystem(
             "aero", Aerodynamics(config_aero=c.aero, uncertainty=c.uncertainty,
                                  n_panels=len(c.first_stage.wing.panels)),
-            promotes_inputs=_AERO_INPUTS,
-            promotes_outputs=[("s_ref", "aero:s_ref"), ("CL", "aero:CL"), ("CD", "aero:CD"),
-                              ("CD0", "aero:CD0"), ("max_lift_to_drag", "aero:max_lift_to_drag"),
-                              ("alpha_max_lift_to_drag", "aero:alpha_max_lift_to_drag"),
-                              ("max_lift_to_drag_subsonic", "aero:max_lift_to_drag_subsonic")])
+            promotes_inputs=AERO_INPUT_PROMOTES, promotes_outputs=AERO_OUTPUT_PROMOTES)
         fs_out = [(n, f"first_stage:{n}") for n in _FS_TRAJ_OUTPUTS]
         fs_out.append(("staging_flight_path_angle_out", "first_stage:staging_flight_path_angle_out"))
         if coupled_q:  # second cycle: q_L of Eq. 2.30 = the trajectory's maximum q
@@ -196,7 +179,9 @@ class Mission(om.Group):
             "upper_stage_trajectory",
             UpperStageTrajectory(n_steps=len(c.upper_stage.steering),
                                  end_on_gamma=tuple(s.end_flight_path_angle_deg != "none"
-                                                    for s in c.upper_stage.steering)),
+                                                    for s in c.upper_stage.steering),
+                                 northbound=c.mission.launch_heading == "north",
+                                 coast_floor_altitude=c.upper_stage.coast_floor_altitude_km * 1e3),
             promotes_inputs=_US_TRAJ_INPUTS,
             promotes_outputs=[(n, f"upper_stage:{n}") for n in _US_TRAJ_OUTPUTS]
             + [("propellant_mass_fraction", "upper_stage:propellant_mass_fraction_traj")])
@@ -229,15 +214,12 @@ class Mission(om.Group):
     def _set_defaults(self, c: CaseConfig):
         d = self.set_input_defaults
         # inputs the aerodynamics shares with the vehicle model need their defaults here too
-        for name, value, units in vehicle_input_defaults(c):
+        for name, value, units in vehicle_input_defaults(c) + aero_only_input_defaults(c):
             if c.model.couple_dive_pressure and name == "structure:dive_dynamic_pressure":
                 continue  # an output of the trajectory in that mode
             if c.model.size_to_orbit and name == "upper_stage:propellant_mass":
                 continue  # the balance's state in that mode
             d(name, value, units=units)
-        panels = c.first_stage.wing.panels
-        d("wing:panels:max_thickness_location", np.array([p.max_thickness_location for p in panels]))
-        d("vertical_tail:thickness_to_chord", c.first_stage.vertical_tail.thickness_to_chord)
         steps = c.upper_stage.steering
         n = max(len(steps), 1)
         d("upper_stage:steering_aoa", np.radians([s.aoa_deg for s in steps]) if steps else np.zeros(n),

@@ -101,6 +101,7 @@ def vehicle_input_defaults(c: CaseConfig) -> list[tuple[str, object, str | None]
     d("vertical_tail:span", vt.span_m, units="m")
     d("vertical_tail:le_sweep", vt.le_sweep_deg, units="deg")
     d("fuselage:diameter", fs.fuselage.diameter_m, units="m")
+    d("fuselage:wing_position_to_base", fs.fuselage.wing_position_to_base_m, units="m")
     if us.diameter_m > 0.0:
         d("upper_stage:diameter", us.diameter_m, units="m")
     d("upper_stage:payload_length", us.payload_length_m, units="m")
@@ -152,16 +153,42 @@ def vehicle_body_shape(prob: om.Problem, path: str = "", n: int = 81) -> BodySha
     return body_shape(g("length"), g("nose_length"), g("section_area"), g("section_perimeter"), n)
 
 
-def vehicle_and_aero_table(config: CaseConfig):
-    """Run the vehicle model of ``config``, then build its aero table on the sized fuselage.
+class VehicleAero(om.Group):
+    """The Vehicle group and the mission's Aerodynamics component, promoted as in the Mission:
+    the quick chain of ``tsto aero``, the first-stage studies and the benchmarks, so that
+    their tables are the mission's (one builder, one set of inputs)."""
 
-    Returns ``(vehicle problem, AeroTable)``: the quick chain outside the Mission group
-    (``tsto aero``, first-stage studies and benchmarks).
+    def initialize(self):
+        self.options.declare("config", types=CaseConfig)
+
+    def setup(self):
+        from ..components.aero import AERO_INPUT_PROMOTES, AERO_OUTPUT_PROMOTES, Aerodynamics
+        c = self.options["config"]
+        self.add_subsystem("vehicle", Vehicle(config=c), promotes=["*"])
+        self.add_subsystem("aero", Aerodynamics(config_aero=c.aero, uncertainty=c.uncertainty,
+                                                n_panels=len(c.first_stage.wing.panels)),
+                           promotes_inputs=AERO_INPUT_PROMOTES, promotes_outputs=AERO_OUTPUT_PROMOTES)
+        for name, value, units in vehicle_input_defaults(c) + aero_only_input_defaults(c):
+            self.set_input_defaults(name, value, units=units)
+
+
+def aero_only_input_defaults(c: CaseConfig) -> list[tuple[str, object, str | None]]:
+    """(promoted input, value, units) of the aerodynamics inputs the Vehicle group does not have."""
+    return [("wing:panels:max_thickness_location",
+             np.array([p.max_thickness_location for p in c.first_stage.wing.panels]), None),
+            ("vertical_tail:thickness_to_chord", c.first_stage.vertical_tail.thickness_to_chord, None)]
+
+
+def vehicle_and_aero_table(config: CaseConfig):
+    """Run the vehicle model of ``config`` and the mission's aerodynamics on it.
+
+    Returns ``(problem, AeroTable)``; the problem's model is a :class:`VehicleAero`, so
+    :func:`vehicle_summary` and :func:`vehicle_body_shape` read it with ``path=""``.
     """
-    from ..aero.tables import build_aero_table_from_case
-    prob = build_vehicle_problem(config)
+    prob = om.Problem(model=VehicleAero(config=config), reports=False)
+    prob.setup(check=False)
     prob.run_model()
-    return prob, build_aero_table_from_case(config, vehicle_body_shape(prob))
+    return prob, prob.model.aero.last_table
 
 
 def vehicle_summary(prob: om.Problem, config: CaseConfig, path: str = "") -> dict:

@@ -273,6 +273,24 @@ def body_shape(length, nose_length, section_area, section_perimeter, n=81) -> Bo
                      base_area=float(np.real(section_area)))
 
 
+def wing_root_te_to_base(reference, position_to_base, root_chord, x_le_mac, mac):
+    """Distance [m] of the wing's theoretical root trailing edge ahead of the fuselage base.
+
+    The case places the wing by one point (section 2.2 prints no position):
+    ``reference = "root_trailing_edge"``: that point is the root trailing edge itself;
+    ``"mac_quarter_chord"``: the quarter-chord point of the MAC, at root LE + x_le(MAC) +
+    c_MAC/4, so root TE = position - c_root + x_le(MAC) + c_MAC/4 ahead of the base. The
+    second rule holds the wing's aerodynamic centre, and so the tail arm of Eq. 2.31, fixed
+    whatever the span, chords and sweep; a negative result is a trailing edge aft of the base.
+    """
+    if reference == "root_trailing_edge":
+        return position_to_base + 0.0 * root_chord
+    if reference == "mac_quarter_chord":
+        return position_to_base - root_chord + x_le_mac + 0.25 * mac
+    raise ValueError(f"wing position reference {reference!r}: allowed 'root_trailing_edge', "
+                     "'mac_quarter_chord'")
+
+
 def wing_tail_arm(fuselage_length, wing_root_chord, wing_x_le_mac, wing_mac, vt_root_chord,
                   vt_tip_chord, vt_span, vt_le_sweep, wing_te_to_base=0.0, vt_te_to_base=0.0):
     """Distance l_v [m] between the wing and vertical-tail quarter-chord points of their MACs (Eq. 2.31).

@@ -65,6 +65,8 @@ def mission_summary(prob, config, *, error: str | None = None, wall_time: float 
         st["burn_durations_s"] = {"burn_1": us.burn1_duration, "coast": us.coast_duration,
                                   "burn_2": us.burn2_duration}
         st["yaw_loss_estimate_m_s"] = us.yaw_loss_estimate
+        st["launch_azimuth_deg"] = {"inertial": math.degrees(us.triangle.inertial_azimuth),
+                                    "relative": math.degrees(us.triangle.relative_azimuth)}
     if "upper_stage" in summary and config.model.size_to_orbit:
         summary["upper_stage"]["sized_to_orbit"] = True
     summary["constraints"] = constraint_table(summary, config)

@@ -1,0 +1,59 @@
+"""One aerodynamics path (issue 14): the mission's tables are `tsto aero`'s, wing placement included."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tsto_mdo.aero.backend import get_backend
+from tsto_mdo.case import CaseError, load_case, with_overrides
+from tsto_mdo.drivers.aero_tables import aero_for_case
+from tsto_mdo.groups.mission import build_mission_problem
+
+CASES = Path(__file__).resolve().parents[1] / "cases"
+OFFSET = 1.377  # the AR x1.5 study's wing offset (cases/studies/aspect_ratio.toml)
+
+
+@pytest.fixture(scope="module")
+def offset_case():
+    return with_overrides(load_case(CASES / "baseline.toml"),
+                          {"first_stage.fuselage.wing_position_reference": "root_trailing_edge",
+                           "first_stage.fuselage.wing_position_to_base_m": OFFSET})
+
+
+def test_mission_tables_are_tsto_aeros(offset_case):
+    prob = build_mission_problem(offset_case)
+    prob.run_model()
+    mission = prob.model.first_stage_flight.aero.last_table
+    aero, _summary, _report = aero_for_case(offset_case)
+    np.testing.assert_array_equal(mission.cl, aero.cl)
+    np.testing.assert_array_equal(mission.cd, aero.cd)
+    np.testing.assert_array_equal(prob.get_val("aero:CD"), aero.cd)
+    # the offset reaches the wave drag: the issue measured 0.0164 (flush) against 0.0203
+    i = int(np.flatnonzero(np.isclose(aero.mach, 1.05))[0])
+    assert aero.extra["cd_wave"][i] == pytest.approx(0.02029, abs=5e-5)
+
+
+def test_offset_reaches_the_lattice(offset_case):
+    """The wing position moves the AVL lattice too (the fuselage plate behind the wing grows)."""
+    _t0, flush_summary, _r = aero_for_case(load_case(CASES / "baseline.toml"))
+    t1, moved_summary, _r = aero_for_case(offset_case)
+    i = int(np.flatnonzero(np.isclose(t1.mach, 0.3))[0])
+    assert t1.extra["cl_alpha"][i] > 0
+    assert moved_summary["max_lift_to_drag_mach_0_3"] != flush_summary["max_lift_to_drag_mach_0_3"]
+
+
+def test_removed_duplicate_key_is_refused():
+    raw = {"case": {"name": "x"}, "aero": {"wing_te_offset_m": 1.0},
+           "first_stage": {"wing": {"panels": [{"root_chord_m": 5.0, "tip_chord_m": 1.0,
+                                                "span_m": 10.0, "le_sweep_deg": 45.0}]}}}
+    with pytest.raises(CaseError, match="first_stage.fuselage.wing_position_to_base_m"):
+        load_case(raw)
+
+
+def test_one_backend_instance_per_options():
+    """The back end's own polar cache lives across table builds."""
+    from tsto_mdo.aero.avl import AVLMesh
+    assert get_backend("avl", mesh=AVLMesh()) is get_backend("avl", mesh=AVLMesh())
+    assert get_backend("avl", mesh=AVLMesh()) is not get_backend("avl", mesh=AVLMesh(10, 20, 12, 4))
