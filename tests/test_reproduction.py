@@ -29,8 +29,6 @@ KNOWN = {
     ("Table 4.4", "sweep 55", "aerodynamic_loss"):
         "ours -4.9 % vs thesis +4.1 %: our supersonic arrow-wing drag falls with sweep faster than the "
         "subsonic drag rises",
-    ("Table 4.4", "sweep 55", "pressure_loss"):
-        "ours -0.02 % vs thesis +1.7 %: pressure loss follows the ascent profile, almost unchanged here",
     ("Table 4.5", "gamma 70", "steering_loss"):
         "ours falls (-23 %), thesis +10.3 %: the study re-chooses the pitch-over per angle (120 s "
         "at 70 deg, most propellant left), a shorter steering phase than the thesis's hand-tuned profile",

@@ -51,6 +51,15 @@ def _cmd_optimize(args) -> int:
     return 0 if result.success else 1
 
 
+def _cmd_close(args) -> int:
+    from .drivers.close import close
+    config = load_case(args.case)
+    result = close(config, _out_dir(args, config))
+    print(result.report)
+    # "closed" and "cannot close" are both results; an analysis failure of the design is not
+    return 1 if "error" in result.optimization.summary else 0
+
+
 def _cmd_doe(args) -> int:
     from .drivers.doe import DoeError, report, run_doe
     config = load_case(args.case)
@@ -96,6 +105,7 @@ def build_parser() -> argparse.ArgumentParser:
     add("aero", _cmd_aero, "build the aerodynamic tables, write CSV, plots and summary")
     add("n2", _cmd_n2, "write OpenMDAO's N2 diagram of the model")
     add("optimize", _cmd_optimize, "optimise the case's [optimize] design variables")
+    add("close", _cmd_close, "close the design: least upper-stage PMF, back on the runway, in orbit")
     doe = add("doe", _cmd_doe, "run (or resume) the case's [doe] sweep: results.csv and plots")
     doe.add_argument("--procs", type=int, default=1, help="MPI processes (re-launches under mpirun)")
     doe.add_argument("--hostfile", help="MPI host file (cluster runs), passed to mpirun")

@@ -581,6 +581,11 @@ def run_cases(config: CaseConfig, planned: list[PlannedCase], records: Path, att
     for r in failed_setup:
         if on_setup_failure:
             on_setup_failure(r)
+    if config.doe.each_case == "close":  # one optimisation per point, not a DOEDriver
+        from .doe_close import run_closed_cases
+        run_closed_cases([r for r in resolved if not r.error], records, attempt, rank=rank, on_case=on_case,
+                         comm=comm)
+        return failed_setup
     for g, (skey, cases) in enumerate(_group([r for r in resolved if not r.error]).items()):
         stem = f"{attempt}-g{g:03d}-{skey}-r{rank}"
         sql = records / f"{stem}.sql"
@@ -623,7 +628,8 @@ class CaseRecord:
     success: bool
     message: str
     outputs: dict  # OUTPUTS name -> float (NaN where not computed)
-    source: str  # the SQLite file it came from
+    source: str  # the SQLite (or closed-point JSON) file it came from
+    extra: dict = dataclasses.field(default_factory=dict)  # closure.* columns of a closed sweep
 
 
 def short_message(msg: str) -> str:
@@ -698,6 +704,11 @@ def read_records(records: Path) -> dict[str, CaseRecord]:
                     except (KeyError, RuntimeError, ValueError, TypeError):
                         vals[key] = math.nan
                 out[cid] = CaseRecord(cid, ok, "" if ok else short_message(case.msg), vals, path.name)
+    from .doe_close import read_closed_records
+    for cid, rec in read_closed_records(records).items():
+        if cid not in out:
+            vals = {k: float(rec["outputs"].get(k, math.nan)) for k in OUTPUTS}
+            out[cid] = CaseRecord(cid, bool(rec["success"]), rec["message"], vals, "closed", rec["extra"])
     return out
 
 
@@ -717,7 +728,9 @@ def count_recorded(records: Path, attempt: str) -> tuple[int, int]:
             continue
         done += len(rows)
         failed += sum(1 for (s,) in rows if not s)
-    return done, failed
+    from .doe_close import count_closed
+    closed_done, closed_failed = count_closed(records, attempt)
+    return done + closed_done, failed + closed_failed
 
 
 # --------------------------------------------------------------------------- progress
@@ -778,6 +791,7 @@ class DoeResult:
     wall_time_s: float = 0.0
     ran: int = 0  # cases run by this call
     source: str = ""  # the DOE case file
+    best: dict | None = None  # closed sweep: the best closed point, re-run (label, PMF, summary path)
 
     @property
     def n_ok(self) -> int:
@@ -802,6 +816,7 @@ class DoeResult:
                 row["status"] = "ok" if rec.success else "failed"
                 row["message"] = rec.message
                 row.update(rec.outputs)
+                row.update(rec.extra)
             else:
                 row["status"] = "failed" if p.case_id in self.setup_failures else "missing"
                 row["message"] = self.setup_failures.get(p.case_id, "")
@@ -831,12 +846,14 @@ def write_csv(result: DoeResult, path: Path) -> Path:
     """results.csv: one row per case -- id, label, factor values, status, message, outputs."""
     factor_cols = list(result.plan[0].factors) if result.plan else []
     out_cols = list(result.outputs) + [k for k in OUTPUTS if k not in result.outputs]
-    cols = ["case_id", "label", *factor_cols, "status", "message", *out_cols]
+    rows = result.rows()
+    closure_cols = list(dict.fromkeys(k for row in rows for k in row if k.startswith("closure.")))
+    cols = ["case_id", "label", *factor_cols, "status", "message", *closure_cols, *out_cols]
     tmp = path.with_name(path.name + ".tmp")
     with tmp.open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=cols, extrasaction="ignore")
         w.writeheader()
-        for row in result.rows():
+        for row in rows:
             w.writerow({k: ("" if isinstance(v, float) and math.isnan(v) else
                             (repr(v) if isinstance(v, float) else v)) for k, v in row.items()})
     os.replace(tmp, path)
@@ -928,6 +945,9 @@ def run_doe(path_or_config, out_dir: str | Path, *, procs: int = 1, fresh: bool 
     result = DoeResult(plan, read_records(records), setup_failures, out, outputs=outputs,
                        wall_time_s=time.perf_counter() - t0, ran=len(pending), source=config.source)
     result.csv_path = write_csv(result, out / "results.csv")
+    if config.doe.each_case == "close" and not interrupted:
+        from .doe_close import rerun_best
+        result.best = rerun_best(config, result, out / "best")
     if plots and not interrupted:
         from ..reporting.doe_plots import plot_doe
         result.plots = plot_doe(result, config, out / "plots")
@@ -987,6 +1007,10 @@ def report(result: DoeResult) -> str:
     for row in result.rows():
         if row["status"] != "ok":
             lines.append(f"  {row['status']:7s} {row['label']}: {row['message']}")
+    if result.best:
+        b = result.best
+        lines.append(f"best closed point: {b['label']} (PMF {b['propellant_mass_fraction']:.5f}), "
+                     f"re-run in {b['out_dir']}")
     if result.csv_path:
         lines.append(f"results: {result.csv_path}")
     if result.plots:

@@ -44,7 +44,7 @@ def main(argv: list[str] | None = None) -> int:
     # factor problem up on COMM_WORLD, which needs PETSc)
     pending = [PlannedCase(**c) for c in job["cases"]]
     records = out / "records"
-    if _petsc_available() and comm.size > 1:
+    if _petsc_available() and comm.size > 1 and config.doe.each_case == "evaluate":
         run_cases_parallel(config, pending, records, attempt, comm)
         return 0
     share = pending[comm.rank::comm.size]

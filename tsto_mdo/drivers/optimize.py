@@ -143,14 +143,16 @@ def constraint_specs(config: CaseConfig) -> list[tuple[str, float | None, float 
     return [(n, *v) for n, v in specs.items()]
 
 
-def build_optimization_problem(config: CaseConfig, recorder_path: str | Path | None = None) -> om.Problem:
-    """The Mission with the case's design variables, objective and constraints, and a driver."""
+def build_optimization_problem(config: CaseConfig, recorder_path: str | Path | None = None,
+                               comm=None) -> om.Problem:
+    """The Mission with the case's design variables, objective and constraints, and a driver.
+    ``comm``: the MPI communicator of the problem (a closed-DOE rank passes COMM_SELF)."""
     opt = config.optimize
     if not opt.design_variables:
         raise CaseError("optimize.design_variables: the case names no design variables")
     if opt.objective not in OBJECTIVES:
         raise CaseError(f"optimize.objective = '{opt.objective}': allowed {', '.join(OBJECTIVES)}")
-    prob = om.Problem(model=Mission(config=config), reports=False)
+    prob = om.Problem(model=Mission(config=config), reports=False, **({"comm": comm} if comm else {}))
     model = prob.model
     prob.driver = _make_driver(config)
     seen: dict[str, list[int]] = {}
@@ -241,14 +243,16 @@ def optimized_config(config: CaseConfig, design: dict) -> CaseConfig:
     return with_overrides(config, keys)
 
 
-def optimize(path_or_config, out_dir: str | Path | None = None, *, verbose: bool = True) -> OptimizationResult:
+def optimize(path_or_config, out_dir: str | Path | None = None, *, verbose: bool = True,
+             comm=None) -> OptimizationResult:
     """Run the case's optimisation; write the optimum's summary, plots, case file and history."""
     from ..drivers.run_case import run_case
     config = path_or_config if isinstance(path_or_config, CaseConfig) else load_case(path_or_config)
     out = Path(out_dir) if out_dir is not None else None
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
-    prob = build_optimization_problem(config, recorder_path=(out / "optimization.sql") if out else None)
+    prob = build_optimization_problem(config, recorder_path=(out / "optimization.sql") if out else None,
+                                      comm=comm)
     history: list[dict] = []
     t0 = time.perf_counter()
     obj_path, obj_units = OBJECTIVES[config.optimize.objective]
@@ -291,7 +295,7 @@ def optimize(path_or_config, out_dir: str | Path | None = None, *, verbose: bool
         result_case.write_text(dump_case(best, header=(
             f"Optimum of case '{config.case.name}' found by tsto optimize "
             f"({config.optimize.driver.upper()}, {len(history)} evaluations, {wall:.1f} s).")))
-    final = run_case(best, out)
+    final = run_case(best, out, comm=comm)
     summary = final.summary
     summary["optimization"] = {"success": success, "driver": config.optimize.driver, "iterations": iterations,
                                "evaluations": len(history), "failed_evaluations": len(getattr(driver, "failures", [])),

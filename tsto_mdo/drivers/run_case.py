@@ -84,7 +84,7 @@ def run_aero(path_or_config, out_dir: str | Path | None = None) -> Result:
     return result
 
 
-def run_case(path_or_config, out_dir: str | Path | None = None, *, plots: bool = True) -> Result:
+def run_case(path_or_config, out_dir: str | Path | None = None, *, plots: bool = True, comm=None) -> Result:
     """The whole mission of a case (vehicle, aero, both trajectories): summary, plots, SQLite.
 
     An analysis failure does not raise: ``Result.error`` holds the reason and the summary
@@ -99,7 +99,7 @@ def run_case(path_or_config, out_dir: str | Path | None = None, *, plots: bool =
         out.mkdir(parents=True, exist_ok=True)
     record = out / "cases.sql" if (out is not None and config.model.record) else None
     t0 = time.perf_counter()
-    prob = build_mission_problem(config, recorder_path=record)
+    prob = build_mission_problem(config, recorder_path=record, comm=comm)
     error = None
     try:
         prob.run_model()

@@ -254,9 +254,11 @@ def _time_compute(comp, label: str, timing: dict):
     setattr(comp, attr, timed)
 
 
-def build_mission_problem(config: CaseConfig, *, recorder_path: str | Path | None = None) -> om.Problem:
-    """An ``om.Problem`` with the :class:`Mission` of ``config`` as its model, set up."""
-    prob = om.Problem(model=Mission(config=config), reports=False)
+def build_mission_problem(config: CaseConfig, *, recorder_path: str | Path | None = None,
+                          comm=None) -> om.Problem:
+    """An ``om.Problem`` with the :class:`Mission` of ``config`` as its model, set up
+    (``comm``: its MPI communicator, default OpenMDAO's)."""
+    prob = om.Problem(model=Mission(config=config), reports=False, **({"comm": comm} if comm else {}))
     if recorder_path is not None:
         rec = om.SqliteRecorder(str(recorder_path))
         prob.add_recorder(rec)

@@ -36,8 +36,11 @@ def _pretty(name: str) -> str:
 
 
 def feasible(row: dict) -> bool:
-    """Returns to the runway and reaches orbit (a failed case is not feasible)."""
+    """Returns to the runway and reaches orbit (a failed case is not feasible); a point of a
+    closed sweep: its closure succeeded."""
     from ..drivers.doe import FEASIBILITY
+    if "closure.status" in row:
+        return row["closure.status"] == "closed"
     return row["status"] == "ok" and all((row.get(k) or 0.0) > 0.5 for k in FEASIBILITY)
 
 
@@ -150,8 +153,11 @@ def plot_doe(result, config, out_dir) -> list[Path]:
     if not rows:
         return []
     factors = list(result.plan[0].factors)
-    paths = plot_factor_sweeps(rows, factors, list(result.outputs), out)
+    outputs = list(result.outputs)
+    if any("closure.status" in r for r in rows):  # a closed sweep: its PMF first
+        outputs = ["closure.propellant_mass_fraction"] + outputs
+    paths = plot_factor_sweeps(rows, factors, outputs, out)
     numeric = [f for f in factors if all(isinstance(r[f], (int, float)) for r in rows)]
     if len(factors) == 2 and len(numeric) == 2:
-        paths += plot_contours(rows, factors[0], factors[1], list(result.outputs), out)
+        paths += plot_contours(rows, factors[0], factors[1], outputs, out)
     return paths

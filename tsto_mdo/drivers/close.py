@@ -1,0 +1,116 @@
+"""`tsto close CASE`: the best this design can do, flying home and reaching orbit (thesis 5.1).
+
+The thesis closed every design by hand: it chose the propellant split and the staging
+angle until the spaceplane returned to the runway and the payload reached orbit, and
+compared the upper-stage propellant fractions (PMF) of closed designs. This driver poses
+that closure as the standard optimisation problem, so that a case needs no ``[optimize]``
+block for it:
+
+- objective: minimum upper-stage PMF;
+- design variables: the staging flight-path angle, the first- and the upper-stage
+  propellant, plus the angle-of-attack steps of the upper stage when it flies
+  ``guidance = "steps"`` (a self-steering upper stage chooses its own);
+- constraints: back on the runway (downrange at landing <= 0), orbit reached with
+  propellant >= 0, and the case's ``[limits]`` (tsto_mdo.drivers.optimize adds them).
+
+A case that has its own ``[optimize]`` design variables is closed with those instead.
+
+The result is "closed" when the optimum satisfies every constraint, else "cannot close"
+with the least-violating design found and the binding requirement (the constraint with
+the largest scaled violation there). Both are results (exit 0); only an analysis failure
+of the final design is exit 1.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..case import CaseConfig, load_case, to_dict, with_overrides
+
+# Bounds of the closure variables: the staging angle over the range the thesis studied
+# (section 4.3.1: 60-88 deg), each propellant load within -/+ 35 % of the case's own.
+STAGING_ANGLE_BOUNDS_DEG = (60.0, 88.0)
+PROPELLANT_RANGE = (0.65, 1.35)
+# The upper-stage alpha steps: each angle within 25 deg of the case's (inside +-45), each
+# duration from half to 1.5 times its own.
+STEERING_AOA_SPAN_DEG = 25.0
+STEERING_DURATION_RANGE = (0.5, 1.5)
+
+
+@dataclass
+class ClosureResult:
+    status: str  # "closed" | "cannot close"
+    binding_requirement: str  # the constraint that binds (or is most violated)
+    worst_violation: float
+    propellant_mass_fraction: float
+    optimization: object  # tsto_mdo.drivers.optimize.OptimizationResult
+    report: str
+
+
+def closure_design_variables(config: CaseConfig) -> list[dict]:
+    """The standard closure variables of ``config`` as ``[optimize.design_variables]`` entries."""
+    lo_a, hi_a = STAGING_ANGLE_BOUNDS_DEG
+    dvs = [{"name": "staging_flight_path_angle_deg", "lower": lo_a, "upper": hi_a}]
+    for stage in ("first_stage", "upper_stage"):
+        m = getattr(config, stage).propellant_mass_kg
+        dvs.append({"name": f"{stage}.propellant_mass_kg", "lower": PROPELLANT_RANGE[0] * m,
+                    "upper": PROPELLANT_RANGE[1] * m})
+    if getattr(config.upper_stage, "guidance", "steps") == "steps":
+        for i, step in enumerate(config.upper_stage.steering):
+            a = step.aoa_deg
+            dvs.append({"name": f"upper_stage.steering[{i}].aoa_deg",
+                        "lower": max(-45.0, a - STEERING_AOA_SPAN_DEG),
+                        "upper": min(45.0, a + STEERING_AOA_SPAN_DEG)})
+            if step.duration_s > 0.0:
+                dvs.append({"name": f"upper_stage.steering[{i}].duration_s",
+                            "lower": STEERING_DURATION_RANGE[0] * step.duration_s,
+                            "upper": min(3000.0, STEERING_DURATION_RANGE[1] * step.duration_s)})
+    return dvs
+
+
+def closure_config(config: CaseConfig) -> CaseConfig:
+    """``config`` with the closure problem as its ``[optimize]`` table (its own design
+    variables, when it names some, are kept)."""
+    if config.optimize.design_variables:
+        return config
+    raw_opt = to_dict(config.optimize)
+    raw_opt["design_variables"] = closure_design_variables(config)
+    raw_opt["objective"] = "upper_stage.propellant_mass_fraction"
+    return with_overrides(config, {"optimize": raw_opt})
+
+
+def binding_requirement(summary: dict) -> tuple[str, float]:
+    """(name, margin) of the constraint with the smallest margin in a run summary."""
+    rows = summary.get("constraints") or []
+    if not rows:
+        return "none (the analysis failed)", float("-inf")
+    row = min(rows, key=lambda r: r["margin"] / max(abs(r["limit"]), 1.0) if r["limit"] else r["margin"])
+    return row["name"], float(row["margin"])
+
+
+def close(path_or_config, out_dir: str | Path | None = None, *, verbose: bool = True,
+          comm=None) -> ClosureResult:
+    """Close the design (see module docstring); writes what ``tsto optimize`` writes, and
+    ``closure`` in the summary: status, binding requirement, worst violation."""
+    from .optimize import optimize
+    config = path_or_config if isinstance(path_or_config, CaseConfig) else load_case(path_or_config)
+    problem = closure_config(config)
+    result = optimize(problem, out_dir, verbose=verbose, comm=comm)
+    summary = result.summary
+    violation = float(summary.get("optimization", {}).get("worst_violation", float("inf")))
+    closed = bool(summary.get("feasible", False))
+    name, margin = binding_requirement(summary)
+    pmf = float(summary.get("upper_stage", {}).get("propellant_mass_fraction", float("nan")))
+    status = "closed" if closed else "cannot close"
+    summary["closure"] = {"status": status, "binding_requirement": name, "binding_margin": margin,
+                          "worst_violation": violation, "propellant_mass_fraction": pmf}
+    if out_dir is not None:
+        from ..reporting.summary import write_summary
+        write_summary(summary, Path(out_dir))
+    lines = [result.report, "",
+             f"Closure: {status}" + ("" if closed else f"; binding requirement: {name} "
+                                                       f"(margin {margin:+.4g})"),
+             f"upper-stage propellant mass fraction {pmf:.5f}"]
+    return ClosureResult(status=status, binding_requirement=name, worst_violation=violation,
+                         propellant_mass_fraction=pmf, optimization=result, report="\n".join(lines))
+

@@ -1,0 +1,120 @@
+"""Sweeps of closed designs: ``[doe] each_case = "close"`` (issue 12).
+
+Each point of the plan is closed (:func:`tsto_mdo.drivers.close.close`: the standard
+closure problem, or the case's own ``[optimize]`` block) instead of evaluated once. A
+point's result is one JSON line appended (and flushed to disk) to the rank's record file
+``records/<attempt>-closed-r<rank>.jsonl`` as soon as it is done, so a killed sweep
+resumes where it stopped; :func:`read_closed_records` reads every attempt back. A point
+whose optimisation raises is recorded as failed with the reason and the sweep goes on.
+
+Per point the record holds the closed design's Contract 2 outputs (the DOE's ``OUTPUTS``)
+and the ``closure.*`` columns: status ("closed" / "cannot close" / "failed"), PMF, worst
+violation, binding requirement, iterations, model evaluations, the optimum's variables
+and the constraint margins.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+
+CLOSED_SUFFIX = "-closed-r{rank}.jsonl"
+
+
+def _lookup(summary: dict, dotted: str) -> float:
+    node = summary
+    for part in dotted.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return math.nan
+        node = node[part]
+    if isinstance(node, bool):
+        return float(node)
+    return float(node) if isinstance(node, (int, float)) else math.nan
+
+
+def closed_point_record(case_id: str, resolved, comm=None) -> dict:
+    """Close one resolved DOE point; the JSON record (never raises for an analysis failure)."""
+    import openmdao.api as om
+
+    from ..case import CaseError
+    from .close import close
+    from .doe import OUTPUTS
+    try:
+        res = close(resolved.full_config, None, verbose=False, comm=comm)
+    except (om.AnalysisError, CaseError, ValueError, RuntimeError) as exc:
+        return {"case_id": case_id, "success": False, "message": f"{type(exc).__name__}: {exc}",
+                "outputs": {}, "extra": {"closure.status": "failed"}}
+    summary = res.optimization.summary
+    error = summary.get("error")
+    extra = {"closure.status": res.status if not error else "failed",
+             "closure.propellant_mass_fraction": res.propellant_mass_fraction,
+             "closure.worst_violation": res.worst_violation,
+             "closure.binding_requirement": res.binding_requirement,
+             "closure.iterations": res.optimization.iterations,
+             "closure.evaluations": res.optimization.evaluations}
+    extra.update({f"closure.{k}": v for k, v in res.optimization.design.items()})
+    for row in summary.get("constraints", []):
+        extra[f"closure.margin.{row['name']}"] = row["margin"]
+    return {"case_id": case_id, "success": not error, "message": error or "",
+            "outputs": {k: _lookup(summary, k) for k in OUTPUTS}, "extra": extra}
+
+
+def _append(path: Path, record: dict) -> None:
+    with path.open("a") as fh:
+        fh.write(json.dumps(record, allow_nan=True) + "\n")
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def run_closed_cases(resolved: list, records: Path, attempt: str, *, rank: int = 0,
+                     on_case=None, comm=None) -> None:
+    """Close this rank's resolved points one by one, each recorded as soon as it is done
+    (``comm``: the rank's own communicator under MPI, COMM_SELF)."""
+    path = records / (attempt + CLOSED_SUFFIX.format(rank=rank))
+    for r in resolved:
+        rec = closed_point_record(r.planned.case_id, r, comm=comm)
+        _append(path, rec)
+        if on_case is not None:
+            on_case(bool(rec["success"]))
+
+
+def read_closed_records(records: Path) -> dict:
+    """case id -> record dict of every closed point in ``records`` (first record wins)."""
+    out: dict[str, dict] = {}
+    for path in sorted(records.glob("*-closed-r*.jsonl")):
+        for line in path.read_text().splitlines():
+            try:
+                rec = json.loads(line)
+            except json.JSONDecodeError:  # a line cut short by a kill: the point re-runs
+                continue
+            out.setdefault(rec["case_id"], rec)
+    return out
+
+
+def count_closed(records: Path, attempt: str) -> tuple[int, int]:
+    """(points recorded, of which failed) by one attempt (progress of an MPI sweep)."""
+    done = failed = 0
+    for path in records.glob(f"{attempt}-closed-r*.jsonl"):
+        for line in path.read_text().splitlines():
+            try:
+                rec = json.loads(line)
+            except json.JSONDecodeError:
+                continue
+            done += 1
+            failed += 0 if rec["success"] else 1
+    return done, failed
+
+
+def rerun_best(config, result, out_dir: Path) -> dict | None:
+    """Close the best closed point of a sweep again, writing its full output into ``out_dir``."""
+    from .close import close
+    from .doe import resolve_case
+    rows = [r for r in result.rows() if r.get("closure.status") == "closed"]
+    if not rows:
+        return None
+    best = min(rows, key=lambda r: r["closure.propellant_mass_fraction"])
+    planned = next(p for p in result.plan if p.case_id == best["case_id"])
+    res = close(resolve_case(config, planned).full_config, out_dir, verbose=False)
+    return {"label": best["label"], "case_id": best["case_id"], "status": res.status,
+            "propellant_mass_fraction": res.propellant_mass_fraction, "out_dir": str(out_dir)}
