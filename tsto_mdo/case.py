@@ -192,6 +192,20 @@ class Takeoff:
 
 
 @section
+class Ascent:
+    """Segment 2: the powered pull-up to the staging flight-path angle (3.1.2).
+
+    The thesis flies alpha of maximum L/D from the screen height (both keys 0). Their free
+    values make the ascent optimisable (thesis 6.2, "First stage trajectory design"): a
+    climb at the take-off flight-path angle up to ``pullup_start_mach`` before the pull-up
+    starts, and an angle of attack ``pullup_extra_aoa_deg`` above alpha of max L/D during
+    it (a faster pull-up); both leave the law continuous at 0.
+    """
+    pullup_start_mach: float = spec(0.0, lo=0.0, hi=3.0)
+    pullup_extra_aoa_deg: float = spec(0.0, lo=-10.0, hi=20.0)
+
+
+@section
 class Reentry:
     """Segment 4: three re-entry phases (3.1.4, Fig. 3.4)."""
     entry_altitude_km: float = spec(86.0, lo=60.0, hi=150.0)  # end of the coast (3.1.3)
@@ -271,6 +285,7 @@ class Trajectory:
     # integrator relative tolerance (RK45); 1e-7 keeps the delta-V identities < 0.1 %
     rtol: float = spec(1.0e-7, lo=1.0e-12, hi=1.0e-3)
     takeoff: Takeoff = spec(Takeoff)
+    ascent: Ascent = spec(Ascent)
     reentry: Reentry = spec(Reentry)
     turn: Turn = spec(Turn)
     glideback: Glideback = spec(Glideback)

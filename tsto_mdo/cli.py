@@ -54,7 +54,7 @@ def _cmd_optimize(args) -> int:
 def _cmd_close(args) -> int:
     from .drivers.close import close
     config = load_case(args.case)
-    result = close(config, _out_dir(args, config))
+    result = close(config, _out_dir(args, config), free_ascent=args.free_ascent)
     print(result.report)
     # "closed" and "cannot close" are both results; an analysis failure of the design is not
     return 1 if "error" in result.optimization.summary else 0
@@ -105,7 +105,9 @@ def build_parser() -> argparse.ArgumentParser:
     add("aero", _cmd_aero, "build the aerodynamic tables, write CSV, plots and summary")
     add("n2", _cmd_n2, "write OpenMDAO's N2 diagram of the model")
     add("optimize", _cmd_optimize, "optimise the case's [optimize] design variables")
-    add("close", _cmd_close, "close the design: least upper-stage PMF, back on the runway, in orbit")
+    cl = add("close", _cmd_close, "close the design: least upper-stage PMF, back on the runway, in orbit")
+    cl.add_argument("--free-ascent", action="store_true",
+                    help="also free the first-stage ascent law (pull-up Mach and extra alpha)")
     doe = add("doe", _cmd_doe, "run (or resume) the case's [doe] sweep: results.csv and plots")
     doe.add_argument("--procs", type=int, default=1, help="MPI processes (re-launches under mpirun)")
     doe.add_argument("--hostfile", help="MPI host file (cluster runs), passed to mpirun")

@@ -35,6 +35,10 @@ PROPELLANT_RANGE = (0.65, 1.35)
 # duration from half to 1.5 times its own.
 STEERING_AOA_SPAN_DEG = 25.0
 STEERING_DURATION_RANGE = (0.5, 1.5)
+# The first-stage ascent law's free parameters (``free_ascent``): the pull-up may start up to
+# Mach 2 and fly up to 8 deg above (or 4 deg below) alpha of max L/D.
+ASCENT_BOUNDS = {"trajectory.ascent.pullup_start_mach": (0.0, 2.0),
+                 "trajectory.ascent.pullup_extra_aoa_deg": (-4.0, 8.0)}
 
 
 @dataclass
@@ -47,8 +51,9 @@ class ClosureResult:
     report: str
 
 
-def closure_design_variables(config: CaseConfig) -> list[dict]:
-    """The standard closure variables of ``config`` as ``[optimize.design_variables]`` entries."""
+def closure_design_variables(config: CaseConfig, *, free_ascent: bool = False) -> list[dict]:
+    """The standard closure variables of ``config`` as ``[optimize.design_variables]`` entries
+    (``free_ascent``: with the first-stage ascent law's two parameters)."""
     lo_a, hi_a = STAGING_ANGLE_BOUNDS_DEG
     dvs = [{"name": "staging_flight_path_angle_deg", "lower": lo_a, "upper": hi_a}]
     for stage in ("first_stage", "upper_stage"):
@@ -65,16 +70,18 @@ def closure_design_variables(config: CaseConfig) -> list[dict]:
                 dvs.append({"name": f"upper_stage.steering[{i}].duration_s",
                             "lower": STEERING_DURATION_RANGE[0] * step.duration_s,
                             "upper": min(3000.0, STEERING_DURATION_RANGE[1] * step.duration_s)})
+    if free_ascent:
+        dvs += [{"name": k, "lower": lo, "upper": hi} for k, (lo, hi) in ASCENT_BOUNDS.items()]
     return dvs
 
 
-def closure_config(config: CaseConfig) -> CaseConfig:
+def closure_config(config: CaseConfig, *, free_ascent: bool = False) -> CaseConfig:
     """``config`` with the closure problem as its ``[optimize]`` table (its own design
     variables, when it names some, are kept)."""
     if config.optimize.design_variables:
         return config
     raw_opt = to_dict(config.optimize)
-    raw_opt["design_variables"] = closure_design_variables(config)
+    raw_opt["design_variables"] = closure_design_variables(config, free_ascent=free_ascent)
     raw_opt["objective"] = "upper_stage.propellant_mass_fraction"
     return with_overrides(config, {"optimize": raw_opt})
 
@@ -89,12 +96,12 @@ def binding_requirement(summary: dict) -> tuple[str, float]:
 
 
 def close(path_or_config, out_dir: str | Path | None = None, *, verbose: bool = True,
-          comm=None) -> ClosureResult:
+          comm=None, free_ascent: bool = False) -> ClosureResult:
     """Close the design (see module docstring); writes what ``tsto optimize`` writes, and
     ``closure`` in the summary: status, binding requirement, worst violation."""
     from .optimize import optimize
     config = path_or_config if isinstance(path_or_config, CaseConfig) else load_case(path_or_config)
-    problem = closure_config(config)
+    problem = closure_config(config, free_ascent=free_ascent)
     result = optimize(problem, out_dir, verbose=verbose, comm=comm)
     summary = result.summary
     violation = float(summary.get("optimization", {}).get("worst_violation", float("inf")))

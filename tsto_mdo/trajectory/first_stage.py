@@ -220,6 +220,7 @@ class _Flight:
         self.k_heat = heat_flux_coefficient(inp.nose_radius, s.reentry.wall_temperature_ratio)
         self.n1, self.n2 = s.reentry.heat_flux_n1, s.reentry.heat_flux_n2
         self.curv = s.include_curvature
+        self.pullup_extra_aoa = s.ascent.pullup_extra_aoa_deg * DEG
         self.h_ground = inp.launch_elevation
         self.n_rhs = 0
         # per-segment guidance context
@@ -256,9 +257,11 @@ class _Flight:
         if mode == "max_ld":
             return self.aero.alpha_max_ld(M)
         if mode == "climb":
-            # ascent: alpha of max L/D, floored by the gamma-hold alpha so that the
-            # path never curves down (at low speed max-L/D lift is below the weight)
-            return max(self.aero.alpha_max_ld(M), self.alpha_gamma_hold(y, p, rho, a, g))
+            # ascent: alpha of max L/D (plus the case's pull-up increment), floored by the
+            # gamma-hold alpha so that the path never curves down (at low speed max-L/D lift
+            # is below the weight)
+            return max(self.aero.alpha_max_ld(M) + self.pullup_extra_aoa,
+                       self.alpha_gamma_hold(y, p, rho, a, g))
         if mode == "hold":
             return self.alpha_gamma_hold(y, p, rho, a, g)
         if mode == "heat_track":
@@ -524,6 +527,15 @@ def simulate_first_stage(inp: FirstStageInputs) -> FirstStageResult:
         bank = math.pi
     else:
         bank = 0.0
+        m_pull = s.ascent.pullup_start_mach
+        if m_pull > 0.0 and y[IV] / atmosphere_scalar(y[IH])[3] < m_pull:
+            # climb at the take-off flight-path angle until the pull-up Mach number
+            name, t, y = f.segment("ascent_accelerate", t, y, cap_left(),
+                                   [("mach", lambda t_, y_: y_[IV] / atmosphere_scalar(y_[IH])[3] - m_pull, 1),
+                                    burn], mode="hold", thrust=True)
+            if name == "burnout":
+                raise AnalysisError("first-stage trajectory, segment 'ascent_accelerate': burn-out "
+                                    f"before the pull-up Mach number {m_pull:.2f}")
         if y[IG] < gamma_s:
             name, t, y = f.segment("ascent", t, y, cap_left(),
                                    [("gamma", _ev(IG, gamma_s), 1), burn],
