@@ -217,6 +217,14 @@ class Reentry:
     heat_flux_n1: float = spec(0.5, lo=0.0, hi=2.0)  # Eq. 3.7 density exponent
     heat_flux_n2: float = spec(3.0, lo=1.0, hi=5.0)  # Eq. 3.7 velocity exponent
     wall_temperature_ratio: float = spec(0.0, lo=0.0, hi=0.99)  # g_w, Eq. 3.8
+    # Load-limited return (0 = off, the thesis's guidance): from re-entry to the end of the
+    # glide, alpha is lowered wherever the segment's law would pull more than this load factor
+    # n = (L cos a + D sin a)/(m g0), the quantity the structure is sized for
+    # (structure.ultimate_load_factor = 1.5 x the limit load); the turn's bank stays as set
+    max_load_factor: float = spec(0.0, lo=0.0, hi=50.0)
+    # floor of the re-entry dive: return.reentry_floor_margin_km = lowest re-entry altitude
+    # minus this (above the runway), a smooth margin for optimizers and sweeps
+    floor_altitude_km: float = spec(0.0, lo=0.0, hi=60.0)
 
 
 @section

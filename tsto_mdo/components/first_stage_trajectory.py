@@ -31,6 +31,8 @@ _RETURN = (
     ("altitude_after_reentry", "altitude_after_reentry_km", "km", 10.0),
     ("max_dynamic_pressure", "max_dynamic_pressure_kPa", "kPa", 10.0),
     ("max_load_factor", "max_load_factor", None, 1.0),
+    ("min_reentry_altitude", "min_reentry_altitude_km", "km", 10.0),
+    ("reentry_floor_margin", "reentry_floor_margin_km", "km", 10.0),
     ("glide_start_downrange", "glide_start_downrange_km", "km", 100.0),
     ("effective_gliding_range", "effective_gliding_range_km", "km", 100.0),
     ("downrange_at_landing", "downrange_at_landing_km", "km", 100.0),

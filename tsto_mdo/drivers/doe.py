@@ -117,6 +117,8 @@ OUTPUTS: dict[str, tuple[str, str | None]] = {
     "return.altitude_after_reentry_km": ("first_stage:altitude_after_reentry", "km", "first_stage"),
     "return.max_dynamic_pressure_kPa": ("first_stage:max_dynamic_pressure", "kPa", "first_stage"),
     "return.max_load_factor": ("first_stage:max_load_factor", None, "first_stage"),
+    "return.min_reentry_altitude_km": ("first_stage:min_reentry_altitude", "km", "first_stage"),
+    "return.reentry_floor_margin_km": ("first_stage:reentry_floor_margin", "km", "first_stage"),
     "return.glide_start_downrange_km": ("first_stage:glide_start_downrange", "km", "first_stage"),
     "return.effective_gliding_range_km": ("first_stage:effective_gliding_range", "km", "first_stage"),
     "return.downrange_at_landing_km": ("first_stage:downrange_at_landing", "km", "first_stage"),

@@ -51,6 +51,7 @@ CONSTRAINTS = {
     "peak_heat_flux_kW_m2": ("first_stage:peak_heat_flux", "kW/m**2"),
     "max_dynamic_pressure_kPa": ("first_stage:max_dynamic_pressure", "kPa"),
     "max_load_factor": ("first_stage:max_load_factor", None),
+    "reentry_floor_margin_km": ("first_stage:reentry_floor_margin", "km"),
     "landing_ground_run_m": ("first_stage:landing_ground_run", "m"),
     "takeoff_ground_run_m": ("first_stage:takeoff_ground_run", "m"),
     "effective_gliding_range_km": ("first_stage:effective_gliding_range", "km"),
@@ -123,6 +124,7 @@ _FS_TRAJ_INPUTS = [
 ]
 _FS_TRAJ_OUTPUTS = ["staging_time", "staging_altitude", "staging_velocity", "staging_downrange",
                     "reentry_downrange", "peak_heat_flux", "altitude_after_reentry",
+                    "min_reentry_altitude", "reentry_floor_margin",
                     "max_dynamic_pressure", "max_load_factor", "glide_start_downrange",
                     "effective_gliding_range", "downrange_at_landing", "returns_to_runway",
                     "landing_ground_run", "takeoff_ground_run",

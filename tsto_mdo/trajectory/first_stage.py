@@ -119,6 +119,7 @@ class _FastAero:
     def __init__(self, table: AeroTable):
         self.mach = table.mach.astype(float).tolist()
         self.alpha = (table.alpha_deg * DEG).astype(float).tolist()
+        self.alpha_arr = np.asarray(self.alpha)
         self.cl = table.cl.tolist()
         self.cd = table.cd.tolist()
         a_ld, ld = table.max_lift_to_drag()
@@ -230,6 +231,7 @@ class _Flight:
         self.ground = False
         self.fixed_alpha = 0.0
         self.q_track = 0.0
+        self.n_cap = 0.0  # load-factor limit of the current segment (0 = none)
         self.friction = 0.0
         self.history = History()
         self.end_times = {}
@@ -248,6 +250,40 @@ class _Flight:
 
     # ------------------------------------------------------------------ guidance laws
     def alpha(self, t, y, p, rho, a, g):
+        """Angle of attack [rad] of the current segment's guidance law, lowered to the
+        segment's load-factor limit when it has one."""
+        alpha = self.alpha_law(t, y, p, rho, a, g)
+        if self.n_cap > 0.0:
+            alpha = min(alpha, self.alpha_load_limit(y, rho, a, alpha))
+        return alpha
+
+    def alpha_load_limit(self, y, rho, a, alpha_law):
+        """Largest alpha <= ``alpha_law`` whose load factor (L cos a + D sin a)/(m g0) is at
+        most ``n_cap`` (the table's alpha nodes, linear between them)."""
+        V, m = y[IV], y[IM]
+        M = V / a
+        k_n = 0.5 * rho * V * V * self.S / (m * G0)
+
+        def load(alpha):
+            cl, cd = self.aero.coefficients(M, alpha)
+            return k_n * (cl * math.cos(alpha) + cd * math.sin(alpha))
+
+        if load(alpha_law) <= self.n_cap:
+            return alpha_law
+        # the load grows with alpha from 0 up: the crossing on the table's nodes below alpha_law
+        al = self.aero.alpha_arr
+        pts = [0.0] + [float(x) for x in al[(al > 0.0) & (al < alpha_law)]] + [alpha_law]
+        n_prev = load(pts[0])
+        if n_prev > self.n_cap:
+            return 0.0  # even zero alpha pulls more: fly it (the least load available)
+        for a_prev, a_next in zip(pts[:-1], pts[1:]):
+            n_next = load(a_next)
+            if n_next > self.n_cap:
+                return a_prev + (self.n_cap - n_prev) / (n_next - n_prev) * (a_next - a_prev)
+            n_prev = n_next
+        return alpha_law
+
+    def alpha_law(self, t, y, p, rho, a, g):
         """Angle of attack [rad] of the current segment's guidance law."""
         mode = self.mode
         if mode in ("fixed", "ground"):
@@ -351,7 +387,7 @@ class _Flight:
 
     # ------------------------------------------------------------------ segment runner
     def segment(self, label, t0, y0, t_cap, events, *, mode, thrust=False, bank=0.0,
-                ground=False, alpha=0.0, max_step=np.inf, fail_events=True):
+                ground=False, alpha=0.0, max_step=np.inf, fail_events=True, n_cap=0.0):
         """Integrate one segment to its first terminal event.
 
         ``events`` is a list of (name, func(t, y), direction); returns (name, t, y).
@@ -359,6 +395,7 @@ class _Flight:
         """
         self.mode, self.thrust_on, self.bank, self.ground = mode, thrust, bank, ground
         self.fixed_alpha = alpha
+        self.n_cap = n_cap
         evs = list(events)
         if fail_events and not ground:
             evs.append(("__ground", lambda t, y: y[IH] - self.h_ground, -1))
@@ -587,14 +624,15 @@ def simulate_first_stage(inp: FirstStageInputs) -> FirstStageResult:
                                            f.n1, f.n2)
 
     q_ref = ree.reference_heat_flux_kW_m2 * 1e3
+    n_cap = ree.max_load_factor
     name, t, y = f.segment("reentry_1", t, y, ree_cap(caps, t, t_re0),
-                           [("peak", dlnq, -1), mach_po], mode="fixed", alpha=a_max)
+                           [("peak", dlnq, -1), mach_po], mode="fixed", alpha=a_max, n_cap=n_cap)
     if name == "peak":
         q_peak = heat(y)
         if q_peak > q_ref:
             name, t, y = f.segment("reentry_1", t, y, ree_cap(caps, t, t_re0),
                                    [("qref", lambda t_, y_: heat(y_) - q_ref, -1), mach_po],
-                                   mode="fixed", alpha=a_max)
+                                   mode="fixed", alpha=a_max, n_cap=n_cap)
             f.q_track = q_ref
         else:  # peak below the reference: hold the peak value (thesis 3.1.4)
             f.q_track = q_peak
@@ -609,11 +647,11 @@ def simulate_first_stage(inp: FirstStageInputs) -> FirstStageResult:
 
         if track_end(t, y) > 0.0:
             name, t, y = f.segment("reentry_2", t, y, ree_cap(caps, t, t_re0),
-                                   [("alpha_ld", track_end, -1), mach_po], mode="heat_track")
+                                   [("alpha_ld", track_end, -1), mach_po], mode="heat_track", n_cap=n_cap)
     if name != "pullout":
         if y[IV] / atmosphere_scalar(y[IH])[3] > ree.pullout_mach:
             name, t, y = f.segment("reentry_3", t, y, ree_cap(caps, t, t_re0), [mach_po],
-                                   mode="max_ld")
+                                   mode="max_ld", n_cap=n_cap)
     altitude_after = float(y[IH])
     # ---- turn (segment 5)
     screen_gl = h0 + s.glideback.screen_height_ft * FT
@@ -623,7 +661,7 @@ def simulate_first_stage(inp: FirstStageInputs) -> FirstStageResult:
                                [("heading", _ev(IPSI, psi_end), 1),
                                 ("screen", _ev(IH, screen_gl), -1)],
                                mode="fixed", alpha=s.turn.aoa_deg * DEG,
-                               bank=s.turn.bank_deg * DEG)
+                               bank=s.turn.bank_deg * DEG, n_cap=n_cap)
         if name == "screen":
             raise AnalysisError("first-stage trajectory, segment 'turn': reaches the screen "
                                 "height before completing the turn")
@@ -634,12 +672,12 @@ def simulate_first_stage(inp: FirstStageInputs) -> FirstStageResult:
         name, t, y = f.segment("boostback", t, y, caps.glideback_s,
                                [("empty", _ev(IM, y[IM] - reserve), -1),
                                 ("screen", _ev(IH, screen_gl), -1)],
-                               mode="max_ld", thrust=True)
+                               mode="max_ld", thrust=True, n_cap=n_cap)
     else:
         name = ""
     if name != "screen":
         name, t, y = f.segment("glideback", t, y, caps.glideback_s - (t - t_gl0),
-                               [("screen", _ev(IH, screen_gl), -1)], mode="max_ld")
+                               [("screen", _ev(IH, screen_gl), -1)], mode="max_ld", n_cap=n_cap)
     landing_downrange = float(y[IX])
     # ---- landing (segment 7): flare to gamma = 0 or ground contact, then braking run
     name, t, y = f.segment("flare", t, y, caps.landing_s,
@@ -656,12 +694,18 @@ def simulate_first_stage(inp: FirstStageInputs) -> FirstStageResult:
     hist = f.history
     flying = ~np.isin(hist.segment, ["takeoff_run", "landing_run"])
     ret_mask = hist.time >= staging.time
+    reentry = np.isin(hist.segment, ["reentry_1", "reentry_2", "reentry_3"])
+    if not reentry.any():  # air launch without a re-entry phase: the whole return
+        reentry = ret_mask
     ret = {
         "reentry_downrange_km": reentry_downrange / 1e3,
         "peak_heat_flux_kW_m2": float(np.max(hist.heat_flux[ret_mask])) / 1e3,
         "altitude_after_reentry_km": altitude_after / 1e3,
         "max_dynamic_pressure_kPa": float(np.max(hist.dynamic_pressure)) / 1e3,
         "max_load_factor": float(np.max(hist.load_factor[flying])),
+        "min_reentry_altitude_km": float(np.min(hist.altitude[reentry])) / 1e3,
+        "reentry_floor_margin_km": (float(np.min(hist.altitude[reentry])) - h0) / 1e3
+        - s.reentry.floor_altitude_km,
         "glide_start_downrange_km": glide_start / 1e3,
         "effective_gliding_range_km": (glide_start - landing_downrange) / 1e3
         if not air.enabled else (landing_downrange - glide_start) / 1e3,
