@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 
 from tsto_mdo.case import load_case
-from tsto_mdo.components.first_stage_trajectory import first_stage_inputs_from_case
+from tsto_mdo.groups.vehicle import first_stage_inputs_from_case
 from tsto_mdo.trajectory.first_stage import simulate_first_stage
 
 CASE = Path(__file__).resolve().parents[1] / "cases" / "baseline.toml"

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from tsto_mdo.case import load_case
-from tsto_mdo.components.first_stage_trajectory import first_stage_inputs_from_case
+from tsto_mdo.groups.vehicle import first_stage_inputs_from_case
 from tsto_mdo.environment.atmosphere import atmosphere
 from tsto_mdo.trajectory.first_stage import simulate_first_stage
 

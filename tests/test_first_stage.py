@@ -11,8 +11,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from tsto_mdo.case import Reentry, load_case, with_overrides
-from tsto_mdo.components.first_stage_trajectory import (FirstStageTrajectoryComp,
-                                                        first_stage_inputs_from_case)
+from tsto_mdo.components.first_stage_trajectory import FirstStageTrajectoryComp
+from tsto_mdo.groups.vehicle import first_stage_inputs_from_case
 from tsto_mdo.constants import G0, R_EARTH
 from tsto_mdo.trajectory.first_stage import simulate_first_stage
 from tsto_mdo.trajectory.losses import tsiolkovsky_delta_v

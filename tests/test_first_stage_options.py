@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from tsto_mdo.case import load_case
-from tsto_mdo.components.first_stage_trajectory import first_stage_inputs_from_case
+from tsto_mdo.groups.vehicle import first_stage_inputs_from_case
 from tsto_mdo.constants import G0, R_EARTH
 from tsto_mdo.trajectory.first_stage import simulate_first_stage
 

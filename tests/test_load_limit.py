@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from tsto_mdo.case import load_case
-from tsto_mdo.components.first_stage_trajectory import first_stage_inputs_from_case
+from tsto_mdo.groups.vehicle import first_stage_inputs_from_case
 from tsto_mdo.trajectory.first_stage import simulate_first_stage
 
 BASELINE = Path(__file__).resolve().parents[1] / "cases" / "baseline.toml"

@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 from tsto_mdo.case import load_case
-from tsto_mdo.components.first_stage_trajectory import first_stage_inputs_from_case
+from tsto_mdo.groups.vehicle import first_stage_inputs_from_case
 from tsto_mdo.drivers.run_case import run_case, run_vehicle
 from tsto_mdo.trajectory.first_stage import simulate_first_stage
 

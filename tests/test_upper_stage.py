@@ -314,7 +314,7 @@ def chained():
     from pathlib import Path
 
     from tsto_mdo.case import load_case
-    from tsto_mdo.components.first_stage_trajectory import first_stage_inputs_from_case
+    from tsto_mdo.groups.vehicle import first_stage_inputs_from_case
     from tsto_mdo.trajectory.first_stage import simulate_first_stage
 
     config = load_case(Path(__file__).resolve().parents[1] / "cases" / "baseline.toml")

@@ -48,7 +48,7 @@ import numpy as np
 import openmdao.api as om
 
 from ..physics.friction import exposed_wing
-from .backend import VLMPolar, check_subsonic_mach
+from .polar import VLMPolar, check_subsonic_mach
 from .geometry import AeroGeometry
 
 _FD_LOCK = threading.Lock()

@@ -39,7 +39,8 @@ from ..physics import friction as fr
 from ..physics.base_drag import subsonic_base_drag
 from ..physics.planform import panel_stations, sweep_at_fraction, vertical_tail_properties
 from ..physics.suction import drag_with_suction, wing_suction_fraction
-from .backend import VortexLatticeBackend, check_subsonic_mach, get_backend
+from .backend import get_backend
+from .polar import VortexLatticeBackend, check_subsonic_mach
 from .geometry import AeroGeometry
 from .table import max_lift_to_drag
 

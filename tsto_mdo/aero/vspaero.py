@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 import openmdao.api as om
 
-from .backend import VLMPolar, check_subsonic_mach
+from .polar import VLMPolar, check_subsonic_mach
 from .geometry import AeroGeometry
 
 INSTALL_HINT = (

@@ -18,7 +18,7 @@ import numpy as np
 import openmdao.api as om
 
 from ..aero.table import AeroTable
-from ..case import CaseConfig, Trajectory
+from ..case import Trajectory
 from ..trajectory.first_stage import FirstStageInputs, simulate_first_stage
 from ..trajectory.states import StageThrust
 
@@ -124,23 +124,3 @@ class FirstStageTrajectoryComp(om.ExplicitComponent):
             outputs[f"delta_v_{name}"] = getattr(res.delta_v, name)
         for name, key, _u, _r in _RETURN:
             outputs[name] = float(res.ret[key])
-
-
-def first_stage_inputs_from_case(config: CaseConfig, **overrides) -> FirstStageInputs:
-    """The real chain for a case: vehicle model (masses, thrust, LE radius) -> aero table ->
-    :class:`FirstStageInputs`. ``overrides`` replace fields (e.g. ``dry_mass=6998``)."""
-    from ..groups.vehicle import vehicle_and_aero_table
-
-    prob, table = vehicle_and_aero_table(config)
-    val = lambda name, units=None: float(prob.get_val(name, units=units)[0])  # noqa: E731
-    thrust = StageThrust(thrust_vac=val("first_stage:thrust_vac", "N"),
-                         mass_flow=val("first_stage:mass_flow", "kg/s"),
-                         exit_area=val("first_stage:exit_area", "m**2"),
-                         quality_factor=val("first_stage:quality_factor"))
-    kw = dict(dry_mass=val("first_stage:dry_mass", "kg"),
-              propellant_mass=val("first_stage:propellant_mass", "kg"),
-              upper_stage_mass=val("upper_stage:total_mass", "kg"), thrust=thrust, aero=table,
-              nose_radius=val("wing:le_radius", "m"), s_ref=table.s_ref,
-              launch_elevation=config.mission.launch_site.elevation_m, settings=config.trajectory)
-    kw.update(overrides)
-    return FirstStageInputs(**kw)

@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from ..case import CaseConfig, load_case
-from ..reporting.summary import format_stage_columns, format_table, write_summary
+from ..reporting.summary import vehicle_report, write_summary
 
 
 @dataclass
@@ -28,31 +28,6 @@ class Result:
 
 def _config(path_or_config) -> CaseConfig:
     return path_or_config if isinstance(path_or_config, CaseConfig) else load_case(path_or_config)
-
-
-STAGE_ROWS = [
-    ("total mass [kg]", "total_mass_kg"), ("dry mass [kg]", "dry_mass_kg"),
-    ("propellant mass [kg]", "propellant_mass_kg"), ("payload mass [kg]", "payload_mass_kg"),
-    ("propellant mass fraction [-]", "propellant_mass_fraction"),
-    ("thrust vacuum [kN]", "thrust_vac_kN"), ("thrust sea level [kN]", "thrust_sl_kN"),
-    ("Isp vacuum [s]", "isp_vac_s"), ("Isp sea level [s]", "isp_sl_s"),
-    ("fuselage / stage length [m]", "fuselage_length_m"), ("stage length [m]", "length_m"),
-    ("wing area [m2]", "wing_area_m2"),
-]
-
-
-def vehicle_report(summary: dict) -> str:
-    fs, us = summary.get("first_stage", {}), summary.get("upper_stage", {})
-    pick = lambda st: {label: st[key] for label, key in STAGE_ROWS if key in st}  # noqa: E731
-    parts = [f"tsto-mdo vehicle: {summary.get('case', '')}",
-             format_stage_columns("Vehicle", pick(fs), pick(us))]
-    mb1, mb2 = fs.get("mass_breakdown_kg", {}), us.get("mass_breakdown_kg", {})
-    if mb1 or mb2:
-        parts.append(format_stage_columns("Mass breakdown [kg] (Table 2.1)", mb1, mb2))
-    loop = summary.get("mass_loop")
-    if loop:
-        parts.append(format_table("Mass loop (OpenMDAO nonlinear solver)", loop))
-    return "\n\n".join(parts)
 
 
 def run_vehicle(path_or_config, out_dir: str | Path | None = None) -> Result:

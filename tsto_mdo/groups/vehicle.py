@@ -26,6 +26,8 @@ from ..components.propulsion import PropulsionComp
 from ..physics.geometry import body_shape
 from ..physics.mass import FIRST_STAGE_ROWS, UPPER_STAGE_ROWS
 from ..physics.shapes import BodyShape
+from ..trajectory.first_stage import FirstStageInputs
+from ..trajectory.states import StageThrust
 
 STAGES = ("first_stage", "upper_stage")
 _PROPULSION_IO = ("mixture_ratio", "chamber_pressure", "mass_flow_per_engine", "exit_diameter",
@@ -236,3 +238,21 @@ def vehicle_summary(prob: om.Problem, config: CaseConfig, path: str = "") -> dic
                "diameter_m": val("upper_stage:body_diameter", "m")})
     return {"case": config.case.name, "first_stage": fs, "upper_stage": us,
             "mass_loop": mass_loop_convergence(prob, path)}
+
+
+def first_stage_inputs_from_case(config: CaseConfig, **overrides) -> FirstStageInputs:
+    """The real chain for a case: vehicle model (masses, thrust, LE radius) -> aero table ->
+    :class:`FirstStageInputs`. ``overrides`` replace fields (e.g. ``dry_mass=6998``)."""
+    prob, table = vehicle_and_aero_table(config)
+    val = lambda name, units=None: float(prob.get_val(name, units=units)[0])  # noqa: E731
+    thrust = StageThrust(thrust_vac=val("first_stage:thrust_vac", "N"),
+                         mass_flow=val("first_stage:mass_flow", "kg/s"),
+                         exit_area=val("first_stage:exit_area", "m**2"),
+                         quality_factor=val("first_stage:quality_factor"))
+    kw = dict(dry_mass=val("first_stage:dry_mass", "kg"),
+              propellant_mass=val("first_stage:propellant_mass", "kg"),
+              upper_stage_mass=val("upper_stage:total_mass", "kg"), thrust=thrust, aero=table,
+              nose_radius=val("wing:le_radius", "m"), s_ref=table.s_ref,
+              launch_elevation=config.mission.launch_site.elevation_m, settings=config.trajectory)
+    kw.update(overrides)
+    return FirstStageInputs(**kw)

@@ -19,7 +19,6 @@ from typing import Any
 import numpy as np
 
 from ..constants import G0, P_SEA_LEVEL, R_UNIVERSAL
-from ..trajectory.states import StageThrust
 
 
 class PropulsionInputError(ValueError):
@@ -377,3 +376,22 @@ def engine_performance(engine) -> EnginePerformance:
         chamber_pressure=float(p.chamber_pressure), chamber_temperature=comb.chamber_temperature,
         molar_mass=comb.molar_mass, gamma=comb.gamma, c_star=float(r["c_star"]),
         quality_factor=float(p.quality_factor))
+
+
+@dataclass(frozen=True)
+class StageThrust:
+    """Thrust of one stage as a function of ambient pressure (Eq. 2.7 with the quality factor).
+
+    F(p_a) = F_vac - zeta_F * A_e * p_a, constant mass flow (no throttling).
+    """
+    thrust_vac: float  # all engines [N]
+    mass_flow: float  # all engines [kg/s]
+    exit_area: float  # all engines [m^2]
+    quality_factor: float  # zeta_F [-], already included in thrust_vac
+
+    def thrust(self, p_ambient):
+        return self.thrust_vac - self.quality_factor * self.exit_area * p_ambient
+
+    @property
+    def isp_vac(self) -> float:
+        return self.thrust_vac / (self.mass_flow * G0)

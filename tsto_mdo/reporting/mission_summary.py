@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 
 from ..groups.mission import LIMITS, mission_results
-from .summary import format_stage_columns, format_table
+from .summary import format_stage_columns, format_table, vehicle_report
 
 
 def constraint_table(summary: dict, config) -> list[dict]:
@@ -82,7 +82,6 @@ def mission_summary(prob, config, *, error: str | None = None, wall_time: float 
 
 def mission_report(summary: dict) -> str:
     """The printed summary of ``tsto run``."""
-    from ..drivers.run_case import vehicle_report
     parts = [vehicle_report(summary)]
     fs, us = summary.get("first_stage", {}), summary.get("upper_stage", {})
     if "delta_v_m_s" in fs or "delta_v_m_s" in us:

@@ -80,3 +80,28 @@ def format_stage_columns(title: str, first: dict[str, Any], upper: dict[str, Any
         b = _fmt(upper[k]) if k in upper else "-"
         lines.append(f"  {k:<{width}}{a:>14}{b:>14}")
     return "\n".join(lines)
+
+
+STAGE_ROWS = [
+    ("total mass [kg]", "total_mass_kg"), ("dry mass [kg]", "dry_mass_kg"),
+    ("propellant mass [kg]", "propellant_mass_kg"), ("payload mass [kg]", "payload_mass_kg"),
+    ("propellant mass fraction [-]", "propellant_mass_fraction"),
+    ("thrust vacuum [kN]", "thrust_vac_kN"), ("thrust sea level [kN]", "thrust_sl_kN"),
+    ("Isp vacuum [s]", "isp_vac_s"), ("Isp sea level [s]", "isp_sl_s"),
+    ("fuselage / stage length [m]", "fuselage_length_m"), ("stage length [m]", "length_m"),
+    ("wing area [m2]", "wing_area_m2"),
+]
+
+
+def vehicle_report(summary: dict) -> str:
+    fs, us = summary.get("first_stage", {}), summary.get("upper_stage", {})
+    pick = lambda st: {label: st[key] for label, key in STAGE_ROWS if key in st}  # noqa: E731
+    parts = [f"tsto-mdo vehicle: {summary.get('case', '')}",
+             format_stage_columns("Vehicle", pick(fs), pick(us))]
+    mb1, mb2 = fs.get("mass_breakdown_kg", {}), us.get("mass_breakdown_kg", {})
+    if mb1 or mb2:
+        parts.append(format_stage_columns("Mass breakdown [kg] (Table 2.1)", mb1, mb2))
+    loop = summary.get("mass_loop")
+    if loop:
+        parts.append(format_table("Mass loop (OpenMDAO nonlinear solver)", loop))
+    return "\n\n".join(parts)
