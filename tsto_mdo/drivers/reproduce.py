@@ -113,8 +113,7 @@ def _budgets(res: DoeResult, stage: str) -> dict:
 
 def study_figures(stem: str, res: DoeResult, fig_dir: Path) -> list[Path]:
     """Delta-V budget bars of a study's cases and their trajectories overlaid."""
-    from ..reporting.first_stage_plots import plot_delta_v_budget as fs_budget
-    from ..reporting.upper_stage_plots import plot_delta_v_budget as us_budget
+    from ..reporting.budget_plot import plot_delta_v_budget
     paths = []
     title = STUDIES.get(stem, (stem,))[0]
     for stage in STUDIES.get(stem, ("", (), ("first_stage",)))[2]:
@@ -122,10 +121,8 @@ def study_figures(stem: str, res: DoeResult, fig_dir: Path) -> list[Path]:
         if not budgets:
             continue
         path = fig_dir / f"{stem}_{stage}_delta_v.png"
-        if stage == "first_stage":
-            paths.append(fs_budget(budgets, path, title=f"First-stage delta-V budget: {title}"))
-        else:
-            paths.append(us_budget(budgets, path, title=f"Upper-stage delta-V budget: {title}"))
+        name = "First" if stage == "first_stage" else "Upper"
+        paths.append(plot_delta_v_budget(budgets, path, stage, title=f"{name}-stage delta-V budget: {title}"))
     traj = plot_study_trajectories(res, fig_dir / f"{stem}_trajectories.png", title)
     if traj is not None:
         paths.append(traj)

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .checks import require_positive
 from .planform import panel_stations, sweep_at_fraction
 
 Q_WING = 1.0  # Raymer 12.5.5: filleted wing-body junction
@@ -34,10 +35,7 @@ ROUGHNESS_SMOOTH_PAINT_M = 6.34e-6  # Raymer Table 12.5, smooth paint (2.08e-5 f
 
 
 def _positive(name, value):
-    v = np.asarray(value, float)
-    if np.any(~np.isfinite(v)) or np.any(v <= 0.0):
-        raise ValueError(f"{name} = {v.ravel()[:3]} must be finite and > 0")
-    return v
+    return np.asarray(require_positive(name, value), float)
 
 
 def turbulent_skin_friction(reynolds, mach):

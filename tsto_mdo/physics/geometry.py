@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .checks import require_positive
 from .shapes import BodyShape
 
 # Eq. 2.14 (Zandbergen): engine length [m] from vacuum thrust [N], valid 15 kN - 8000 kN
@@ -51,15 +52,9 @@ ENGINE_LENGTH_THRUST_RANGE_N = (15.0e3, 8000.0e3)
 LAYOUTS = ("series", "parallel")
 
 
-def _check_positive(name, value):
-    v = np.real(np.asarray(value))
-    if np.any(~np.isfinite(v)) or np.any(v <= 0.0):
-        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
-
-
 def propellant_split(propellant_mass, mixture_ratio):
     """Fuel and oxidizer masses [kg] from the total and the O/F mass mixture ratio."""
-    _check_positive("mixture ratio", mixture_ratio)
+    require_positive("mixture ratio", mixture_ratio)
     fuel = propellant_mass / (1.0 + mixture_ratio)
     return fuel, propellant_mass - fuel
 
@@ -69,7 +64,7 @@ def tank_volume(mass, density):
 
     The thesis prints V = M * rho; dimensionally it is V = M / rho, used here.
     """
-    _check_positive("propellant density", density)
+    require_positive("propellant density", density)
     return mass / density
 
 
@@ -85,7 +80,7 @@ def tank_dimensions(volume, diameter):
     V = pi D^3/6 + pi D^2/4 (l - D), solved for l.
     Returns ``(length, tank_diameter, is_sphere)``.
     """
-    _check_positive("tank diameter", diameter)
+    require_positive("tank diameter", diameter)
     v_sphere = sphere_volume(diameter)
     is_sphere = np.real(volume) <= np.real(v_sphere)
     # clip so both branches stay finite (np.where evaluates both)
@@ -107,7 +102,7 @@ def engine_length(thrust_vac):
 
     Zandbergen's relation, fitted for 15 kN to 8000 kN; outside it is extrapolated.
     """
-    _check_positive("engine thrust", thrust_vac)
+    require_positive("engine thrust", thrust_vac)
     return ENGINE_LENGTH_COEFF * thrust_vac**ENGINE_LENGTH_EXP
 
 
@@ -194,8 +189,8 @@ def vehicle_geometry(*, fs_fuel_mass, fs_oxidizer_mass, fs_fuel_density, fs_oxid
     """
     if layout not in LAYOUTS:
         raise ValueError(f"fuselage layout must be one of {LAYOUTS}, got {layout!r}")
-    _check_positive("fuselage diameter", fuselage_diameter)
-    _check_positive("upper-stage diameter", upper_stage_diameter)
+    require_positive("fuselage diameter", fuselage_diameter)
+    require_positive("upper-stage diameter", upper_stage_diameter)
     if layout == "series" and np.real(upper_stage_diameter) > np.real(fuselage_diameter) * (1 + 1e-12):
         raise ValueError(f"upper-stage diameter {upper_stage_diameter!r} m exceeds the fuselage "
                          f"diameter {fuselage_diameter!r} m it has to fit in (series layout)")

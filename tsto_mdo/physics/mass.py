@@ -24,6 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..constants import FT_TO_M, LB_TO_KG, PSF_TO_PA
+from .checks import require_positive
 
 # Gas constant [J/(kg K)] and ratio of specific heats of the pressurant gases (Eq. 2.22)
 PRESSURANT_GASES = {
@@ -41,12 +42,6 @@ UPPER_STAGE_ROWS = ("rocket_engine", "thrust_structure", "fuel_tank", "oxidizer_
 
 _M2_TO_FT2 = 1.0 / FT_TO_M**2
 _KG_TO_LB = 1.0 / LB_TO_KG
-
-
-def _positive(name, value):
-    v = np.real(np.asarray(value))
-    if np.any(~np.isfinite(v)) or np.any(v <= 0.0):
-        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
 
 
 # ----------------------------------------------------------------- propulsion items
@@ -141,7 +136,7 @@ def fuselage_mass(dive_dynamic_pressure, takeoff_mass, length, height):
 def vertical_tail_mass(takeoff_mass, ultimate_load_factor, area, max_mach_sea_level, tail_arm,
                        rudder_to_tail_area, aspect_ratio, taper_ratio, quarter_chord_sweep):
     """Vertical tail mass [kg], Eq. 2.31 (Roskam GD method; S_v in ft2, l_v in ft)."""
-    _positive("wing-tail quarter-chord distance l_v", tail_arm)
+    require_positive("wing-tail quarter-chord distance l_v", tail_arm)
     w_to = takeoff_mass * _KG_TO_LB
     inner = (w_to * ultimate_load_factor) ** 0.363 * (area * _M2_TO_FT2) ** 1.089 \
         * max_mach_sea_level**0.601 * (tail_arm / FT_TO_M) ** -0.726 \
@@ -209,7 +204,7 @@ def first_stage_breakdown(*, takeoff_mass, upper_stage_mass, wing, vertical_tail
     which contains the dry mass (the cycle of Fig. 2.6, closed by the caller).
     Returns ``(rows, dry_mass)``.
     """
-    _positive("take-off mass", takeoff_mass)
+    require_positive("take-off mass", takeoff_mass)
     rows = _propulsion_items(stage="first", **propulsion)
     rows["payload_bay"] = payload_adapter_mass(upper_stage_mass)
     rows["fuselage"] = fuselage_mass(dive_dynamic_pressure, takeoff_mass, propulsion["length"], fuselage_height)

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..constants import G0, P_SEA_LEVEL, R_UNIVERSAL
+from .checks import require_in_range
 
 
 class PropulsionInputError(ValueError):
@@ -137,11 +138,7 @@ def cea_vacuum_isp(fuel: str, oxidizer: str, concentration: float, mixture_ratio
 
 # --------------------------------------------------------------------------- Eq. 2.1-2.8
 def _check_positive(name, value, allowed, lo=0.0, hi=np.inf):
-    v = np.asarray(value)
-    if np.iscomplexobj(v):
-        v = v.real
-    if np.any(~np.isfinite(v)) or np.any(v <= lo) or np.any(v > hi):
-        raise PropulsionInputError(f"{name} = {value!r}: must be in {allowed}")
+    require_in_range(name, value, lo, hi, error=PropulsionInputError, allowed=allowed)
 
 
 def vandenkerckhove(gamma):

@@ -39,3 +39,15 @@ def plot_budget_bars(budgets: Mapping[str, Mapping[str, float]], path, terms: Se
     fig.savefig(path, dpi=130)
     plt.close(fig)
     return path
+
+
+STAGE_TERMS = {"first_stage": FIRST_STAGE_TERMS, "upper_stage": UPPER_STAGE_TERMS}
+STAGE_TITLES = {"first_stage": "First-stage delta-V budget (cf. Fig. 4.8)",
+                "upper_stage": "Upper-stage delta-V budget (cf. Fig. 4.19)"}
+
+
+def plot_delta_v_budget(budgets: Mapping[str, Mapping[str, float]], path, stage: str,
+                        title: str | None = None) -> Path:
+    """The delta-V budget of ``stage`` ("first_stage" / "upper_stage") per case: ``budgets``
+    maps a label to the stage's Contract 2 ``delta_v_m_s`` dict."""
+    return plot_budget_bars(budgets, path, STAGE_TERMS[stage], title or STAGE_TITLES[stage])

@@ -8,7 +8,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-from .budget_plot import FIRST_STAGE_TERMS, plot_budget_bars
+from .budget_plot import plot_delta_v_budget
 
 _NAMES = {"takeoff_run": "take-off run", "takeoff_climb": "take-off climb", "ascent": "ascent",
           "ascent_hold": "ascent (gamma hold)", "ascent_reverse": "reverse ascent",
@@ -57,10 +57,7 @@ def plot_first_stage(result, out_dir, prefix="first_stage") -> list[Path]:
         fig.savefig(p, dpi=120)
         plt.close(fig)
         paths.append(p)
-    paths.append(plot_delta_v_budget({"this run": result.delta_v.as_dict()}, out / f"{prefix}_delta_v.png"))
+    paths.append(plot_delta_v_budget({"this run": result.delta_v.as_dict()}, out / f"{prefix}_delta_v.png",
+                                     "first_stage"))
     return paths
 
-
-def plot_delta_v_budget(budgets: dict, path, title="First-stage delta-V budget (cf. Fig. 4.8)") -> Path:
-    """Grouped bar chart of first-stage budgets: ``{label: DeltaVBudget.as_dict()}``."""
-    return plot_budget_bars(budgets, path, FIRST_STAGE_TERMS, title)

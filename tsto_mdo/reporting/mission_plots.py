@@ -5,7 +5,7 @@ from pathlib import Path
 
 from .first_stage_plots import plot_first_stage
 from .upper_stage_plots import plot_alpha_profile, plot_both_stages
-from .upper_stage_plots import plot_delta_v_budget as plot_upper_budget
+from .budget_plot import plot_delta_v_budget
 
 
 def plot_mission(prob, config, out_dir) -> list[Path]:
@@ -18,7 +18,8 @@ def plot_mission(prob, config, out_dir) -> list[Path]:
         paths += plot_first_stage(fs, out)
     if us is not None and us.history is not None:
         paths.append(plot_alpha_profile(us.history, out / "upper_stage_alpha.png", staging_time=us.staging_time))
-        paths.append(plot_upper_budget({config.case.name: us.delta_v_dict()}, out / "upper_stage_delta_v.png"))
+        paths.append(plot_delta_v_budget({config.case.name: us.delta_v_dict()}, out / "upper_stage_delta_v.png",
+                                         "upper_stage"))
         if fs is not None:
             paths.append(plot_both_stages(fs.history, us.history, out / "both_stages.png"))
     if table is not None:

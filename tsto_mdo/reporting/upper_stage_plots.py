@@ -9,12 +9,10 @@ staging is the Earth-rotation velocity triangle of Fig. 3.7.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Mapping
 
 import numpy as np
 
 from ..trajectory.history import History
-from .budget_plot import UPPER_STAGE_TERMS, plot_budget_bars
 
 
 
@@ -52,15 +50,6 @@ def plot_alpha_profile(history: History, path, staging_time: float | None = None
     ax.legend(loc="best")
     return _save(fig, path)
 
-
-def plot_delta_v_budget(budgets: Mapping[str, Mapping[str, float]], path,
-                        title: str = "Upper-stage delta-V budget") -> Path:
-    """Grouped bars of flight velocity, gravity and steering loss and total per case (Fig. 4.19).
-
-    ``budgets`` maps a case label to a dict with the keys of Contract 2
-    ``upper_stage.delta_v_m_s`` (e.g. :meth:`UpperStageResult.delta_v_dict`).
-    """
-    return plot_budget_bars(budgets, path, UPPER_STAGE_TERMS, title)
 
 
 def plot_both_stages(first: History, upper: History, path,
