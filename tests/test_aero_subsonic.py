@@ -329,37 +329,3 @@ def test_alternative_wing_case_file():
     te = x + ch
     assert te[1] == pytest.approx(te[0], abs=0.01)  # inboard trailing edge unswept
     assert g.le_sweeps[1] < g.le_sweeps[0]  # outboard panel less swept
-
-
-# ------------------------------------------------------------------ adjoint derivatives
-@pytest.mark.parametrize("name", ["baseline", "alternative_wing"])
-def test_avl_adjoint_planform_derivatives_match_finite_differences(name):
-    import dataclasses
-    geom = case_geometry(name)
-    be = AVLBackend()
-    mach = 0.5
-    sens = be.polar_sensitivities(geom, mach)
-    p = be.polar(geom, [mach])
-    assert sens["cl_alpha"] == pytest.approx(p.cl_alpha[0], rel=1e-9)
-    assert sens["k_induced"] == pytest.approx(p.k_induced[0], rel=1e-9)
-    checked = 0
-    for par in AVLBackend.PLANFORM_PARAMETERS:
-        v = np.asarray(getattr(geom, par), float)
-        for i in range(v.size):
-            h = 1e-4 * max(1.0, abs(v[i]))
-            fd = []
-            for sign in (1.0, -1.0):
-                w = v.copy()
-                w[i] += sign * h
-                q = be.polar(dataclasses.replace(geom, **{par: w}), [mach])
-                fd.append(np.array([q.cl_alpha[0], q.k_induced[0]]))
-            fd = (fd[0] - fd[1]) / (2 * h)
-            adj = np.array([sens["d_cl_alpha"][par][i], sens["d_k_induced"][par][i]])
-            # within 1 % of the derivative, or of a scale where it vanishes
-            scale = np.array([abs(p.cl_alpha[0]), abs(p.k_induced[0])]) * 1e-3
-            assert np.all(np.abs(adj - fd) <= 0.01 * np.maximum(np.abs(fd), scale)), (par, i, adj, fd)
-            checked += np.count_nonzero(np.abs(fd) > scale)
-    assert checked >= 6  # the derivatives are not trivially zero
-    # physics signs: more span raises the lift slope and lowers k; more sweep lowers CL_alpha
-    assert sens["d_cl_alpha"]["spans"][-1] > 0 and sens["d_k_induced"]["spans"][-1] < 0
-    assert np.all(sens["d_cl_alpha"]["le_sweeps"] < 0)

@@ -26,11 +26,10 @@ at alpha_k gives k from the Trefftz-plane induced drag; the factorised influence
 is reused between the two (AVL refactorises only after a Mach change). Results are
 cached per (geometry, mesh, Mach).
 
-Planform derivatives: :meth:`AVLBackend.polar_sensitivities` chains optvl's adjoint
-(``execute_run_sensitivities``: dC_L, dC_Di, d(dC_L/dalpha) w.r.t. every lattice section
-and S_ref) with the algebraic section map of :func:`build_input_dict`, giving
-d(C_L_alpha, k, C_L0)/d(panel root/tip chord, span, LE sweep); it agrees with finite
-differences of :meth:`AVLBackend.polar` to ~1e-5 relative (tests).
+Planform derivatives: none from here. The mission differences the aerodynamics and the
+first-stage flight as one block (``first_stage_flight.approx_totals``) and the optimizer the
+whole model, so an adjoint of the polar alone would not enter any derivative: optvl's
+adjoint (an earlier version of this module chained it to the panel parameters) was deleted.
 
 optvl prints from Fortran; every call runs with stdout/stderr sent to /dev/null.
 """
@@ -301,101 +300,3 @@ class AVLBackend:
         return VLMPolar(mach=m, cl0=out[:, 0], cl_alpha=out[:, 1], k_induced=out[:, 2],
                         s_ref=geom.planform.area,
                         info={"backend": "avl", "mesh": self.mesh, "solve_time_s": timings})
-
-    # ------------------------------------------------------------------ adjoint derivatives
-    PLANFORM_PARAMETERS = ("root_chords", "tip_chords", "spans", "le_sweeps")
-
-    def polar_sensitivities(self, geom: AeroGeometry, mach: float,
-                            geometry_step: float = 1e-6) -> dict:
-        """Adjoint derivatives of the polar w.r.t. the planform panels (optvl, one Mach).
-
-        Returns ``{"cl_alpha": v, "k_induced": v, "cl0": v, "d_cl_alpha": D, "d_k_induced": D,
-        "d_cl0": D}`` with each D a dict ``{"root_chords", "tip_chords", "spans",
-        "le_sweeps"}`` -> (n_panels,) array: d(quantity)/d(panel root chord [m], tip chord
-        [m], span [m, both halves], LE sweep [rad]).
-
-        How: optvl's ``execute_run_sensitivities`` gives, by one adjoint solve per function,
-        the derivatives of C_L, C_Di (Trefftz) and the stability derivative dC_L/dalpha
-        w.r.t. every lattice section's (x_le, y_le, z_le, chord) and the reference area. The
-        map from the panel parameters to those section values and S_ref (exposed-wing trim
-        at the fuselage side, wing placement by the root chord, fuselage-plate nose
-        sections) is plain algebra in :func:`build_input_dict`; its Jacobian is taken by
-        central differences of that map (no lattice solve; exact to ~1e-9 for this
-        piecewise-linear map away from its kinks) and chained with the adjoint result.
-        k = (C_Di1 - C_Di0) / (C_L1^2 - C_L0^2) as in :meth:`polar`, from adjoint
-        derivatives at alpha = 0 and alpha = ``alpha_k_deg``.
-        """
-        m = float(check_subsonic_mach([mach])[0])
-        s = self.solver(geom)
-        with quiet_fortran():
-            s.set_parameter("Mach", m)
-            s.set_variable("alpha", 0.0)
-            s.execute_run()
-            f0 = s.get_total_forces()
-            cla = float(s.get_stab_derivs()["dCL/dalpha"])
-            sens0 = s.execute_run_sensitivities(["CL", "CDff"], stab_derivs=["dCL/dalpha"])
-            s.set_variable("alpha", self.alpha_k_deg)
-            s.execute_run()
-            f1 = s.get_total_forces()
-            sens1 = s.execute_run_sensitivities(["CL", "CDff"])
-        cl0, cl1 = float(f0["CL"]), float(f1["CL"])
-        cdi0, cdi1 = float(f0["CDff"]), float(f1["CDff"])
-        den = cl1**2 - cl0**2
-        k = (cdi1 - cdi0) / den
-        jac = self._section_jacobian(geom, geometry_step)
-        d = {name: {} for name in ("cl_alpha", "k_induced", "cl0")}
-        for par, (sec_jac, sref_jac) in jac.items():
-            def total(sens):
-                g = sref_jac * float(sens.get("Sref", 0.0))
-                for surf, keys in sec_jac.items():
-                    for key, dv in keys.items():  # dv: (n_params, n_sections)
-                        g = g + dv @ np.asarray(sens[surf][key], float)
-                return g
-            d_cl0, d_cdi0 = total(sens0["CL"]), total(sens0["CDff"])
-            d_cl1, d_cdi1 = total(sens1["CL"]), total(sens1["CDff"])
-            d["cl_alpha"][par] = total(sens0["dCL/dalpha"])
-            d["cl0"][par] = d_cl0
-            d["k_induced"][par] = ((d_cdi1 - d_cdi0) - k * (2 * cl1 * d_cl1 - 2 * cl0 * d_cl0)) / den
-        return {"mach": m, "cl_alpha": cla, "k_induced": k, "cl0": cl0,
-                "d_cl_alpha": d["cl_alpha"], "d_k_induced": d["k_induced"], "d_cl0": d["cl0"]}
-
-    def _section_jacobian(self, geom: AeroGeometry, h: float):
-        """d(lattice section values, S_ref)/d(panel parameters) by central differences."""
-        import dataclasses
-
-        def sections(g):
-            d, _ = build_input_dict(g, self.mesh, 0.0, self.fuselage, self.vertical_tail)
-            secs = {name: {key: np.asarray(surf[key], float) for key in ("xles", "yles", "zles", "chords")}
-                    for name, surf in d["surfaces"].items()}
-            return secs, float(d["Sref"]), {n: surf["nspans"].copy() for n, surf in d["surfaces"].items()}
-
-        base, _, counts = sections(geom)
-        out = {}
-        for par in self.PLANFORM_PARAMETERS:
-            vals = np.atleast_1d(np.asarray(getattr(geom, par), float))
-            sec_jac = {n: {k: np.zeros((vals.size, v.size)) for k, v in keys.items()} for n, keys in base.items()}
-            sref_jac = np.zeros(vals.size)
-            for i in range(vals.size):
-                step = h * max(1.0, abs(vals[i]))
-                res = []
-                for sign in (1.0, -1.0):
-                    v = vals.copy()
-                    v[i] += sign * step
-                    secs, sref, cnt = sections(dataclasses.replace(geom, **{par: v}))
-                    if any(secs[n][k].shape != base[n][k].shape for n in base for k in base[n]) \
-                            or any(not np.array_equal(cnt[n], counts[n]) for n in counts):
-                        raise om.AnalysisError(f"lattice topology changes with {par}[{i}] at this "
-                                               "geometry: derivative undefined (mesh count jump)")
-                    res.append((secs, sref))
-                (sp, rp), (sm, rm) = res
-                for n in base:
-                    for k in base[n]:
-                        sec_jac[n][k][i] = (sp[n][k] - sm[n][k]) / (2 * step)
-                sref_jac[i] = (rp - rm) / (2 * step)
-            out[par] = (sec_jac, sref_jac)
-        return out
-
-    @classmethod
-    def clear_cache(cls):
-        cls._cache.clear()
-        cls._solvers.clear()
