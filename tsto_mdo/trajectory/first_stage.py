@@ -473,65 +473,111 @@ def _ev(index, value):
 def simulate_first_stage(inp: FirstStageInputs) -> FirstStageResult:
     """Fly the first stage from brake release (or air-launch release) to standstill.
 
+    One function per phase below (take-off or release, ascent, coast, re-entry, turn,
+    glideback, landing), each flying its segments on the shared :class:`_Flight`.
     Raises ``openmdao.api.AnalysisError`` naming the segment when the flight cannot be
     completed (never reaches the staging angle, stalls, hits the ground, never
     re-enters, exceeds a segment's time cap).
     """
     s = inp.settings
     f = _Flight(inp)
-    caps = s.time_caps
     h0 = inp.launch_elevation
-    screen_to = h0 + s.takeoff.screen_height_ft * FT
-    gamma_s = s.staging_flight_path_angle_deg * DEG
-    a_lg = s.takeoff.max_aoa_landing_gear_deg * DEG
-    rto = s.reverse_takeoff
-    air = s.air_launch
-    m_to = inp.takeoff_mass
+    if s.air_launch.enabled and s.reverse_takeoff.enabled:
+        raise ValueError("trajectory: air_launch and reverse_takeoff cannot both be enabled")
     reserve = s.boostback.reserve_fraction * inp.propellant_mass
-    m_burnout = m_to - (inp.propellant_mass - reserve)
+    m_burnout = inp.takeoff_mass - (inp.propellant_mass - reserve)
 
+    t, y, v0, takeoff_run = (_air_launch_state(inp) if s.air_launch.enabled
+                             else _takeoff(f, inp, m_burnout))
+    t, y, bank = _ascent(f, s, t, y, m_burnout)
+    # ---- staging
+    staging_mass = float(y[IM])
+    staging = StagingState(time=t, altitude=float(y[IH]), velocity=float(y[IV]),
+                           flight_path_angle=float(y[IG]), downrange=float(y[IX]))
+    total = float(tsiolkovsky_delta_v(inp.thrust.isp_vac, inp.takeoff_mass, staging_mass))
+    budget = DeltaVBudget(flight_velocity=float(y[IV] - v0), gravity_loss=float(y[ILG]),
+                          aerodynamic_loss=float(y[ILA]), pressure_loss=float(y[ILP]),
+                          steering_loss=float(y[ILS]), total=total, other_loss=float(y[ILF]))
+    y = y.copy()
+    y[IM] -= inp.upper_stage_mass
+    t, y = _coast(f, s, t, y, staging.time)
+    reentry_downrange = float(y[IX])
+    t, y = _reentry(f, s, t, y)
+    altitude_after = float(y[IH])
+    screen_gl = h0 + s.glideback.screen_height_ft * FT
+    if not s.air_launch.enabled:
+        t, y = _turn(f, s, t, y, screen_gl)
+    glide_start = float(y[IX])
+    t, y = _glideback(f, s, t, y, reserve, screen_gl)
+    landing_downrange = float(y[IX])
+    t, y, landing_run = _landing(f, s, t, y, h0)
+
+    ret = _return_summary(f.history, s, staging.time, h0, reentry_downrange, altitude_after,
+                          glide_start, landing_downrange, landing_run, takeoff_run)
+    return FirstStageResult(staging=staging, delta_v=budget, ret=ret, history=f.history,
+                            n_rhs=f.n_rhs, segment_end_times=dict(f.end_times),
+                            staging_mass=staging_mass)
+
+
+def _air_launch_state(inp: FirstStageInputs):
+    """Segment 1 of the validation case (3.3): the release state from the carrier aircraft."""
+    air = inp.settings.air_launch
+    y = np.zeros(N_STATE)
+    y[IM] = inp.takeoff_mass
+    y[IH] = air.altitude_km * 1e3
+    y[IV] = air.velocity_m_s
+    y[IG] = air.flight_path_angle_deg * DEG
+    return 0.0, y, air.velocity_m_s, 0.0
+
+
+def _takeoff(f: _Flight, inp: FirstStageInputs, m_burnout: float):
+    """Segment 1 (3.1.1): ground run to the lift-off speed of Eq. 3.6, climb to the screen
+    height at alpha_max,LG; returns (t, y, initial speed 0, take-off ground run)."""
+    s = inp.settings
+    caps, rto = s.time_caps, s.reverse_takeoff
+    h0 = inp.launch_elevation
+    a_lg = s.takeoff.max_aoa_landing_gear_deg * DEG
+    m_to = inp.takeoff_mass
     y = np.zeros(N_STATE)
     y[IM] = m_to
-    t = 0.0
-    takeoff_run = 0.0
-    if air.enabled:
-        y[IH] = air.altitude_km * 1e3
-        y[IV] = air.velocity_m_s
-        y[IG] = air.flight_path_angle_deg * DEG
-        v0 = air.velocity_m_s
-        if rto.enabled:
-            raise ValueError("trajectory: air_launch and reverse_takeoff cannot both be enabled")
-    else:
-        y[IH] = h0
-        y[IG] = math.pi if rto.enabled else 0.0
-        v0 = 0.0
-        # Eq. 3.6: lift-off speed at alpha_max,LG (two passes for the Mach dependence)
-        _, _, rho0, a0, _ = atmosphere_scalar(h0)
-        g0h = gravity_scalar(h0)
-        v_lof = 50.0
-        for _ in range(3):
-            cl_lof, _cd = f.aero.coefficients(v_lof / a0, a_lg)
-            if cl_lof <= 0.0:
-                raise AnalysisError("first-stage trajectory, segment 'takeoff_run': lift "
-                                    f"coefficient {cl_lof:.3f} at alpha_max,LG is not positive")
-            v_lof = math.sqrt(2.0 * m_to * g0h / (cl_lof * rho0 * f.S))
-        f.friction = s.takeoff.rolling_friction
-        name, t, y = f.segment("takeoff_run", t, y, caps.takeoff_s,
-                               [("lof", _ev(IV, v_lof), 1), ("burnout", _ev(IM, m_burnout), -1)],
-                               mode="ground", thrust=True, ground=True, alpha=0.0,
-                               bank=math.pi if rto.enabled else 0.0)
-        if name == "burnout":
-            raise AnalysisError("first-stage trajectory, segment 'takeoff_run': burn-out before "
-                                f"the lift-off speed of {v_lof:.0f} m/s")
-        takeoff_run = abs(y[IX])
-        bank = math.pi if rto.enabled else 0.0
-        name, t, y = f.segment("takeoff_climb", t, y, caps.takeoff_s - t,
-                               [("screen", _ev(IH, screen_to), 1),
-                                ("burnout", _ev(IM, m_burnout), -1)],
-                               mode="fixed", thrust=True, alpha=a_lg, bank=bank)
-        if name == "burnout":
-            raise AnalysisError("first-stage trajectory, segment 'takeoff_climb': burn-out "
-                                "before the screen height")
+    y[IH] = h0
+    y[IG] = math.pi if rto.enabled else 0.0
+    # Eq. 3.6: lift-off speed at alpha_max,LG (two passes for the Mach dependence)
+    _, _, rho0, a0, _ = atmosphere_scalar(h0)
+    g0h = gravity_scalar(h0)
+    v_lof = 50.0
+    for _ in range(3):
+        cl_lof, _cd = f.aero.coefficients(v_lof / a0, a_lg)
+        if cl_lof <= 0.0:
+            raise AnalysisError("first-stage trajectory, segment 'takeoff_run': lift "
+                                f"coefficient {cl_lof:.3f} at alpha_max,LG is not positive")
+        v_lof = math.sqrt(2.0 * m_to * g0h / (cl_lof * rho0 * f.S))
+    f.friction = s.takeoff.rolling_friction
+    bank = math.pi if rto.enabled else 0.0
+    name, t, y = f.segment("takeoff_run", 0.0, y, caps.takeoff_s,
+                           [("lof", _ev(IV, v_lof), 1), ("burnout", _ev(IM, m_burnout), -1)],
+                           mode="ground", thrust=True, ground=True, alpha=0.0, bank=bank)
+    if name == "burnout":
+        raise AnalysisError("first-stage trajectory, segment 'takeoff_run': burn-out before "
+                            f"the lift-off speed of {v_lof:.0f} m/s")
+    takeoff_run = abs(y[IX])
+    screen_to = h0 + s.takeoff.screen_height_ft * FT
+    name, t, y = f.segment("takeoff_climb", t, y, caps.takeoff_s - t,
+                           [("screen", _ev(IH, screen_to), 1),
+                            ("burnout", _ev(IM, m_burnout), -1)],
+                           mode="fixed", thrust=True, alpha=a_lg, bank=bank)
+    if name == "burnout":
+        raise AnalysisError("first-stage trajectory, segment 'takeoff_climb': burn-out "
+                            "before the screen height")
+    return t, y, 0.0, takeoff_run
+
+
+def _ascent(f: _Flight, s, t, y, m_burnout: float):
+    """Segment 2 (3.1.2, 5.3): pull-up to the staging flight-path angle, then gamma held to
+    burn-out; the reverse take-off climbs backwards and pitches over the top. Returns
+    (t, y, bank of the flight: pi after a reverse take-off)."""
+    caps, rto = s.time_caps, s.reverse_takeoff
+    gamma_s = s.staging_flight_path_angle_deg * DEG
     t_ascent0 = t
     burn = ("burnout", _ev(IM, m_burnout), -1)
 
@@ -584,30 +630,29 @@ def simulate_first_stage(inp: FirstStageInputs) -> FirstStageResult:
                     f"(gamma = {y[IG] / DEG:.1f} deg)")
     name, t, y = f.segment("ascent_hold", t, y, cap_left(), [burn], mode="hold",
                            thrust=True, bank=bank)
-    # ---- staging
-    staging_mass = float(y[IM])
-    staging = StagingState(time=t, altitude=float(y[IH]), velocity=float(y[IV]),
-                           flight_path_angle=float(y[IG]), downrange=float(y[IX]))
-    total = float(tsiolkovsky_delta_v(inp.thrust.isp_vac, m_to, staging_mass))
-    budget = DeltaVBudget(flight_velocity=float(y[IV] - v0), gravity_loss=float(y[ILG]),
-                          aerodynamic_loss=float(y[ILA]), pressure_loss=float(y[ILP]),
-                          steering_loss=float(y[ILS]), total=total, other_loss=float(y[ILF]))
-    y = y.copy()
-    y[IM] -= inp.upper_stage_mass
-    # ---- coast (segment 3)
+    return t, y, bank
+
+
+def _coast(f: _Flight, s, t, y, staging_time: float):
+    """Segment 3 (3.1.3): ballistic coast from staging to the entry altitude."""
+    caps = s.time_caps
     h_entry = s.reentry.entry_altitude_km * 1e3
     name, t, y = f.segment("coast", t, y, caps.coast_s,
                            [("entry", _ev(IH, h_entry), -1), ("apogee", _ev(IG, 0.0), -1)],
                            mode="fixed", alpha=0.0)
-    if name == "apogee":
-        if y[IH] > h_entry:  # apogee above the entry altitude: keep coasting down to it
-            name, t, y = f.segment("coast", t, y, caps.coast_s - (t - staging.time),
-                                   [("entry", _ev(IH, h_entry), -1)], mode="fixed", alpha=0.0)
-        # else: the arc never leaves the atmosphere; re-entry starts at apogee
-    reentry_downrange = float(y[IX])
-    # ---- re-entry (segment 4)
+    if name == "apogee" and y[IH] > h_entry:  # apogee above the entry altitude: coast down to it
+        name, t, y = f.segment("coast", t, y, caps.coast_s - (t - staging_time),
+                               [("entry", _ev(IH, h_entry), -1)], mode="fixed", alpha=0.0)
+    # else: the arc never leaves the atmosphere; re-entry starts at apogee
+    return t, y
+
+
+def _reentry(f: _Flight, s, t, y):
+    """Segment 4 (3.1.4, Fig. 3.4): alpha_max to the heat-flux peak (or the reference flux),
+    heat-flux tracking, then alpha of max L/D to the pull-out Mach; each phase under the
+    case's load-factor limit when it has one."""
+    caps, ree = s.time_caps, s.reentry
     t_re0 = t
-    ree = s.reentry
     a_max = ree.max_aoa_deg * DEG
     mach_po = ("pullout", lambda t_, y_: y_[IV] / atmosphere_scalar(y_[IH])[3] - ree.pullout_mach,
                -1)
@@ -648,38 +693,46 @@ def simulate_first_stage(inp: FirstStageInputs) -> FirstStageResult:
         if track_end(t, y) > 0.0:
             name, t, y = f.segment("reentry_2", t, y, ree_cap(caps, t, t_re0),
                                    [("alpha_ld", track_end, -1), mach_po], mode="heat_track", n_cap=n_cap)
-    if name != "pullout":
-        if y[IV] / atmosphere_scalar(y[IH])[3] > ree.pullout_mach:
-            name, t, y = f.segment("reentry_3", t, y, ree_cap(caps, t, t_re0), [mach_po],
-                                   mode="max_ld", n_cap=n_cap)
-    altitude_after = float(y[IH])
-    # ---- turn (segment 5)
-    screen_gl = h0 + s.glideback.screen_height_ft * FT
-    if not air.enabled:
-        psi_end = s.turn.heading_change_deg * DEG
-        name, t, y = f.segment("turn", t, y, caps.turn_s,
-                               [("heading", _ev(IPSI, psi_end), 1),
-                                ("screen", _ev(IH, screen_gl), -1)],
-                               mode="fixed", alpha=s.turn.aoa_deg * DEG,
-                               bank=s.turn.bank_deg * DEG, n_cap=n_cap)
-        if name == "screen":
-            raise AnalysisError("first-stage trajectory, segment 'turn': reaches the screen "
-                                "height before completing the turn")
-    glide_start = float(y[IX])
-    # ---- boostback + glideback (segment 6)
+    if name != "pullout" and y[IV] / atmosphere_scalar(y[IH])[3] > ree.pullout_mach:
+        name, t, y = f.segment("reentry_3", t, y, ree_cap(caps, t, t_re0), [mach_po],
+                               mode="max_ld", n_cap=n_cap)
+    return t, y
+
+
+def _turn(f: _Flight, s, t, y, screen_gl: float):
+    """Segment 5 (3.1.5, Eq. 3.9-3.11): banked unpowered turn back towards the runway."""
+    name, t, y = f.segment("turn", t, y, s.time_caps.turn_s,
+                           [("heading", _ev(IPSI, s.turn.heading_change_deg * DEG), 1),
+                            ("screen", _ev(IH, screen_gl), -1)],
+                           mode="fixed", alpha=s.turn.aoa_deg * DEG,
+                           bank=s.turn.bank_deg * DEG, n_cap=s.reentry.max_load_factor)
+    if name == "screen":
+        raise AnalysisError("first-stage trajectory, segment 'turn': reaches the screen "
+                            "height before completing the turn")
+    return t, y
+
+
+def _glideback(f: _Flight, s, t, y, reserve: float, screen_gl: float):
+    """Segment 6 (3.1.6, 5.4): the boostback reserve burnt at alpha of max L/D, then the glide
+    at alpha of max L/D down to the screen height."""
+    caps, n_cap = s.time_caps, s.reentry.max_load_factor
     t_gl0 = t
+    name = ""
     if reserve > 0.0:
         name, t, y = f.segment("boostback", t, y, caps.glideback_s,
                                [("empty", _ev(IM, y[IM] - reserve), -1),
                                 ("screen", _ev(IH, screen_gl), -1)],
                                mode="max_ld", thrust=True, n_cap=n_cap)
-    else:
-        name = ""
     if name != "screen":
         name, t, y = f.segment("glideback", t, y, caps.glideback_s - (t - t_gl0),
                                [("screen", _ev(IH, screen_gl), -1)], mode="max_ld", n_cap=n_cap)
-    landing_downrange = float(y[IX])
-    # ---- landing (segment 7): flare to gamma = 0 or ground contact, then braking run
+    return t, y
+
+
+def _landing(f: _Flight, s, t, y, h0: float):
+    """Segment 7 (3.1.7, Eq. 3.12-3.13): flare to gamma = 0 or ground contact, braking run;
+    returns (t, y, landing ground run)."""
+    caps = s.time_caps
     name, t, y = f.segment("flare", t, y, caps.landing_s,
                            [("level", _ev(IG, 0.0), 1), ("touch", _ev(IH, h0), -1)],
                            mode="fixed", alpha=s.landing.flare_aoa_deg * DEG, fail_events=False)
@@ -689,15 +742,19 @@ def simulate_first_stage(inp: FirstStageInputs) -> FirstStageResult:
     f.friction = s.landing.braking_fraction * s.landing.max_friction
     name, t, y = f.segment("landing_run", t, y, caps.landing_s,
                            [("stop", _ev(IV, 0.0), -1)], mode="ground", ground=True, alpha=0.0)
-    landing_run = abs(y[IX] - x_td)
+    return t, y, abs(y[IX] - x_td)
 
-    hist = f.history
+
+def _return_summary(hist: History, s, staging_time, h0, reentry_downrange, altitude_after,
+                    glide_start, landing_downrange, landing_run, takeoff_run) -> dict:
+    """Contract 2 ``return`` object of a flight from its history and phase-end figures."""
+    air = s.air_launch.enabled
     flying = ~np.isin(hist.segment, ["takeoff_run", "landing_run"])
-    ret_mask = hist.time >= staging.time
+    ret_mask = hist.time >= staging_time
     reentry = np.isin(hist.segment, ["reentry_1", "reentry_2", "reentry_3"])
-    if not reentry.any():  # air launch without a re-entry phase: the whole return
+    if not reentry.any():  # an arc that never re-enters through the phases: the whole return
         reentry = ret_mask
-    ret = {
+    return {
         "reentry_downrange_km": reentry_downrange / 1e3,
         "peak_heat_flux_kW_m2": float(np.max(hist.heat_flux[ret_mask])) / 1e3,
         "altitude_after_reentry_km": altitude_after / 1e3,
@@ -708,15 +765,12 @@ def simulate_first_stage(inp: FirstStageInputs) -> FirstStageResult:
         - s.reentry.floor_altitude_km,
         "glide_start_downrange_km": glide_start / 1e3,
         "effective_gliding_range_km": (glide_start - landing_downrange) / 1e3
-        if not air.enabled else (landing_downrange - glide_start) / 1e3,
+        if not air else (landing_downrange - glide_start) / 1e3,
         "downrange_at_landing_km": landing_downrange / 1e3,
-        "returns_to_runway": bool(landing_downrange <= 0.0) if not air.enabled else False,
+        "returns_to_runway": bool(landing_downrange <= 0.0) if not air else False,
         "landing_ground_run_m": float(landing_run),
         "takeoff_ground_run_m": float(takeoff_run),
     }
-    return FirstStageResult(staging=staging, delta_v=budget, ret=ret, history=hist,
-                            n_rhs=f.n_rhs, segment_end_times=dict(f.end_times),
-                            staging_mass=staging_mass)
 
 
 def ree_cap(caps, t, t0):
