@@ -58,7 +58,7 @@ PERTURB = {
     "upper_stage.diameter_m": 2.2,  # 0 = the fuselage diameter (2.4 m)
     "first_stage.vertical_tail.root_te_to_base_m": 0.3,
     "trajectory.boostback.reserve_fraction": 0.02,
-    "trajectory.ascent.pullup_start_mach": 0.8,  # the take-off climb ends near Mach 0.3
+    "trajectory.ascent.pullup_delay_s": 5.0,
     "trajectory.ascent.pullup_extra_aoa_deg": 2.0,
     "limits.max_heat_flux_kW_m2": 500.0, "limits.max_dynamic_pressure_kPa": 30.0,
     "limits.max_load_factor": 8.0, "limits.runway_length_m": 3000.0,

@@ -197,11 +197,13 @@ class Ascent:
 
     The thesis flies alpha of maximum L/D from the screen height (both keys 0). Their free
     values make the ascent optimisable (thesis 6.2, "First stage trajectory design"): a
-    climb at the take-off flight-path angle up to ``pullup_start_mach`` before the pull-up
-    starts, and an angle of attack ``pullup_extra_aoa_deg`` above alpha of max L/D during
-    it (a faster pull-up); both leave the law continuous at 0.
+    climb at the take-off flight-path angle for ``pullup_delay_s`` after the screen height
+    before the pull-up starts (the vehicle gains speed first), and an angle of attack
+    ``pullup_extra_aoa_deg`` above alpha of max L/D during it (a faster pull-up); both leave
+    the law continuous at 0, and both act at once (a delay, unlike a start speed, has no
+    range where it changes nothing).
     """
-    pullup_start_mach: float = spec(0.0, lo=0.0, hi=3.0)
+    pullup_delay_s: float = spec(0.0, lo=0.0, hi=120.0)
     pullup_extra_aoa_deg: float = spec(0.0, lo=-10.0, hi=20.0)
 
 

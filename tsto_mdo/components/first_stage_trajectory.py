@@ -72,7 +72,7 @@ class FirstStageTrajectoryComp(om.ExplicitComponent):
         self.add_input("cd", np.full((nm, na), 0.05), desc="CD(Mach, alpha)")
         self.add_input("staging_flight_path_angle", st.staging_flight_path_angle_deg, units="deg")
         self.add_input("boostback_reserve_fraction", st.boostback.reserve_fraction)
-        self.add_input("ascent_pullup_start_mach", st.ascent.pullup_start_mach)
+        self.add_input("ascent_pullup_delay", st.ascent.pullup_delay_s, units="s")
         self.add_input("ascent_pullup_extra_aoa", st.ascent.pullup_extra_aoa_deg, units="deg")
         self.add_output("staging_time", 160.0, units="s")
         self.add_output("staging_altitude", 1e5, units="m", ref=1e5)
@@ -93,7 +93,7 @@ class FirstStageTrajectoryComp(om.ExplicitComponent):
             boostback=dataclasses.replace(o["settings"].boostback,
                                           reserve_fraction=float(inputs["boostback_reserve_fraction"][0])),
             ascent=dataclasses.replace(o["settings"].ascent,
-                                       pullup_start_mach=float(inputs["ascent_pullup_start_mach"][0]),
+                                       pullup_delay_s=float(inputs["ascent_pullup_delay"][0]),
                                        pullup_extra_aoa_deg=float(inputs["ascent_pullup_extra_aoa"][0])))
         table = AeroTable(mach=o["mach_grid"], alpha_deg=o["alpha_grid_deg"],
                           cl=np.array(inputs["cl"]), cd=np.array(inputs["cd"]),

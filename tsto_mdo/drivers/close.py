@@ -36,8 +36,8 @@ PROPELLANT_RANGE = (0.65, 1.35)
 STEERING_AOA_SPAN_DEG = 25.0
 STEERING_DURATION_RANGE = (0.5, 1.5)
 # The first-stage ascent law's free parameters (``free_ascent``): the pull-up may start up to
-# Mach 2 and fly up to 8 deg above (or 4 deg below) alpha of max L/D.
-ASCENT_BOUNDS = {"trajectory.ascent.pullup_start_mach": (0.0, 2.0),
+# 40 s after the screen height and fly up to 8 deg above (or 4 deg below) alpha of max L/D.
+ASCENT_BOUNDS = {"trajectory.ascent.pullup_delay_s": (0.0, 40.0),
                  "trajectory.ascent.pullup_extra_aoa_deg": (-4.0, 8.0)}
 
 

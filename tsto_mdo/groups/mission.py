@@ -88,8 +88,8 @@ DESIGN_VARIABLES = {
                                               "first_stage.wing.panels[{i}].le_sweep_deg"),
     r"boostback_reserve_fraction": ("trajectory:boostback_reserve_fraction", None,
                                     "trajectory.boostback.reserve_fraction"),
-    r"trajectory\.ascent\.pullup_start_mach": ("trajectory:ascent_pullup_start_mach", None,
-                                                "trajectory.ascent.pullup_start_mach"),
+    r"trajectory\.ascent\.pullup_delay_s": ("trajectory:ascent_pullup_delay", "s",
+                                                "trajectory.ascent.pullup_delay_s"),
     r"trajectory\.ascent\.pullup_extra_aoa_deg": ("trajectory:ascent_pullup_extra_aoa", "deg",
                                                    "trajectory.ascent.pullup_extra_aoa_deg"),
 }
@@ -119,7 +119,7 @@ _FS_TRAJ_INPUTS = [
     ("quality_factor", "first_stage:quality_factor"), ("nose_radius", "wing:le_radius"),
     ("staging_flight_path_angle", "trajectory:staging_flight_path_angle"),
     ("boostback_reserve_fraction", "trajectory:boostback_reserve_fraction"),
-    ("ascent_pullup_start_mach", "trajectory:ascent_pullup_start_mach"),
+    ("ascent_pullup_delay", "trajectory:ascent_pullup_delay"),
     ("ascent_pullup_extra_aoa", "trajectory:ascent_pullup_extra_aoa"),
 ]
 _FS_TRAJ_OUTPUTS = ["staging_time", "staging_altitude", "staging_velocity", "staging_downrange",
@@ -238,7 +238,7 @@ class Mission(om.Group):
           units="rad")
         d("trajectory:staging_flight_path_angle", c.trajectory.staging_flight_path_angle_deg, units="deg")
         d("trajectory:boostback_reserve_fraction", c.trajectory.boostback.reserve_fraction)
-        d("trajectory:ascent_pullup_start_mach", c.trajectory.ascent.pullup_start_mach)
+        d("trajectory:ascent_pullup_delay", c.trajectory.ascent.pullup_delay_s, units="s")
         d("trajectory:ascent_pullup_extra_aoa", c.trajectory.ascent.pullup_extra_aoa_deg, units="deg")
         d("mission:launch_latitude", c.mission.launch_site.latitude_deg, units="deg")
         d("mission:orbit_altitude", c.mission.orbit_altitude_km, units="km")

@@ -610,15 +610,16 @@ def _ascent(f: _Flight, s, t, y, m_burnout: float):
         bank = math.pi
     else:
         bank = 0.0
-        m_pull = s.ascent.pullup_start_mach
-        if m_pull > 0.0 and y[IV] / atmosphere_scalar(y[IH])[3] < m_pull:
-            # climb at the take-off flight-path angle until the pull-up Mach number
+        delay = s.ascent.pullup_delay_s
+        if delay > 0.0:
+            # climb at the take-off flight-path angle for the delay, then pull up
+            t_pull = t + delay
             name, t, y = f.segment("ascent_accelerate", t, y, cap_left(),
-                                   [("mach", lambda t_, y_: y_[IV] / atmosphere_scalar(y_[IH])[3] - m_pull, 1),
-                                    burn], mode="hold", thrust=True)
+                                   [("delay", lambda t_, y_: t_ - t_pull, 1), burn],
+                                   mode="hold", thrust=True)
             if name == "burnout":
                 raise AnalysisError("first-stage trajectory, segment 'ascent_accelerate': burn-out "
-                                    f"before the pull-up Mach number {m_pull:.2f}")
+                                    f"within the pull-up delay of {delay:.1f} s")
         if y[IG] < gamma_s:
             name, t, y = f.segment("ascent", t, y, cap_left(),
                                    [("gamma", _ev(IG, gamma_s), 1), burn],
