@@ -13,6 +13,7 @@ import openmdao.api as om
 import pytest
 
 from tsto_mdo.drivers.run_case import run_case
+from tsto_mdo.reporting.tolerances import rel_tol
 
 CASES = Path(__file__).resolve().parents[1] / "cases"
 CASE_FILES = sorted(p.name for p in CASES.glob("*.toml"))
@@ -114,7 +115,8 @@ def test_reverse_takeoff_raises_the_first_stage_aerodynamic_loss():
     rto = ok("reverse_takeoff")["first_stage"]["delta_v_m_s"]["aerodynamic_loss"]
     change = rto / base - 1.0
     assert change > 0.0
-    assert change == pytest.approx(REVERSE_AERO_LOSS_CHANGE, rel=0.5)
+    assert change == pytest.approx(REVERSE_AERO_LOSS_CHANGE,
+                                   rel=rel_tol("first_stage_aerodynamic_loss_change_pct"))
     # and it stages with negative downrange ("a negative downrange after ascent")
     assert ok("reverse_takeoff")["staging"]["downrange_km"] < 0.0
 

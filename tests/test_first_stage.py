@@ -14,6 +14,7 @@ from tsto_mdo.case import Reentry, load_case, with_overrides
 from tsto_mdo.components.first_stage_trajectory import (FirstStageTrajectoryComp,
                                                         first_stage_inputs_from_case)
 from tsto_mdo.constants import G0, R_EARTH
+from tsto_mdo.reporting.tolerances import rel_tol
 from tsto_mdo.trajectory.first_stage import simulate_first_stage
 from tsto_mdo.trajectory.losses import tsiolkovsky_delta_v
 from pathlib import Path
@@ -198,7 +199,8 @@ def test_baseline_turn_displacement_within_initial_radius(baseline):
                    "follows 3.1.1-3.1.2 (its gamma-hold floor costs 1.5 m/s); no single change "
                    "reproduces both losses (CD x1.5 and CL x1.5 in the tables still give 1812 m/s)")
 def test_baseline_staging_velocity(baseline):
-    assert baseline.staging.velocity == pytest.approx(TABLE_4_2["flight_velocity"], rel=0.05)
+    assert baseline.staging.velocity == pytest.approx(TABLE_4_2["flight_velocity"],
+                                                        rel=rel_tol("first_stage_delta_v.flight_velocity"))
 
 
 _LOSS_MISS = pytest.mark.xfail(strict=True, reason="known miss, 198.2 vs 243.7 m/s (-19 %): ascent "
@@ -211,7 +213,8 @@ _LOSS_MISS = pytest.mark.xfail(strict=True, reason="known miss, 198.2 vs 243.7 m
                                   pytest.param("aerodynamic_loss", marks=_LOSS_MISS),
                                   "pressure_loss"])
 def test_baseline_losses(baseline, loss):
-    assert getattr(baseline.delta_v, loss) == pytest.approx(TABLE_4_2[loss], rel=0.15)
+    tol = rel_tol(f"first_stage_delta_v.{loss}")
+    assert getattr(baseline.delta_v, loss) == pytest.approx(TABLE_4_2[loss], rel=tol)
 
 
 @pytest.mark.xfail(strict=True, reason="known miss: lands 19.5 km beyond the runway (re-entry at "
@@ -225,12 +228,13 @@ def test_baseline_returns_to_runway(baseline):
 
 
 def test_baseline_effective_gliding_range(baseline):
-    assert baseline.ret["effective_gliding_range_km"] == pytest.approx(GLIDING_RANGE_KM, rel=0.25)
+    assert baseline.ret["effective_gliding_range_km"] == pytest.approx(
+        GLIDING_RANGE_KM, rel=rel_tol("effective_gliding_range_km"))
 
 
 def test_baseline_altitude_after_reentry(baseline):
-    assert baseline.ret["altitude_after_reentry_km"] == pytest.approx(ALTITUDE_AFTER_REENTRY_KM,
-                                                                       rel=0.25)
+    assert baseline.ret["altitude_after_reentry_km"] == pytest.approx(
+        ALTITUDE_AFTER_REENTRY_KM, rel=rel_tol("altitude_retained_after_reentry_km"))
 
 
 # ------------------------------------------------- the thesis's literal section 2.4.2 reading
@@ -249,8 +253,10 @@ def zero_lift():
 def test_zero_lift_hold_staging_velocity_and_drag_loss(zero_lift, baseline):
     """The two criteria the default misses (1864.5 m/s, 198.2 m/s) pass with this reading;
     the extra drag loss is the held subsonic base drag (about +0.026 on S_ref above M 1)."""
-    assert zero_lift.staging.velocity == pytest.approx(TABLE_4_2["flight_velocity"], rel=0.05)
-    assert zero_lift.delta_v.aerodynamic_loss == pytest.approx(TABLE_4_2["aerodynamic_loss"], rel=0.15)
+    assert zero_lift.staging.velocity == pytest.approx(TABLE_4_2["flight_velocity"],
+                                                        rel=rel_tol("first_stage_delta_v.flight_velocity"))
+    assert zero_lift.delta_v.aerodynamic_loss == pytest.approx(
+        TABLE_4_2["aerodynamic_loss"], rel=rel_tol("first_stage_delta_v.aerodynamic_loss"))
     extra = zero_lift.delta_v.aerodynamic_loss - baseline.delta_v.aerodynamic_loss
     assert 35.0 < extra < 60.0
     # the same total (same masses and Isp): the staging speed falls by the extra losses
@@ -262,7 +268,8 @@ def test_zero_lift_hold_staging_velocity_and_drag_loss(zero_lift, baseline):
 
 @pytest.mark.parametrize("loss", ["gravity_loss", "pressure_loss"])
 def test_zero_lift_hold_other_losses(zero_lift, loss):
-    assert getattr(zero_lift.delta_v, loss) == pytest.approx(TABLE_4_2[loss], rel=0.15)
+    tol = rel_tol(f"first_stage_delta_v.{loss}")
+    assert getattr(zero_lift.delta_v, loss) == pytest.approx(TABLE_4_2[loss], rel=tol)
 
 
 @pytest.mark.xfail(strict=True, reason="known miss: lands ~10 km beyond the runway; staging "

@@ -11,6 +11,7 @@ from tsto_mdo.components.geometry import GeometryComp
 from tsto_mdo.components.planform import PlanformComp
 from tsto_mdo.groups.vehicle import build_vehicle_problem, vehicle_body_shape
 from tsto_mdo.physics import geometry as geo
+from tsto_mdo.reporting.tolerances import rel_tol
 
 CASES = Path(__file__).resolve().parents[1] / "cases"
 
@@ -131,7 +132,7 @@ def test_baseline_planform_table_4_1(baseline):
     "-28.0 %). Reported miss."))
 def test_baseline_fuselage_length_within_10pct_of_15_6_m(baseline):
     _, prob = baseline
-    assert prob.get_val("fuselage:length", units="m")[0] == pytest.approx(15.6, rel=0.10)
+    assert prob.get_val("fuselage:length", units="m")[0] == pytest.approx(15.6, rel=rel_tol("fuselage.length_m"))
 
 
 def test_baseline_fuselage_length_is_eq_2_15(baseline):

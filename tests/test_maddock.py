@@ -24,6 +24,7 @@ import pytest
 from tsto_mdo.case import load_case
 from tsto_mdo.components.first_stage_trajectory import first_stage_inputs_from_case
 from tsto_mdo.drivers.run_case import run_case, run_vehicle
+from tsto_mdo.reporting.tolerances import rel_tol
 from tsto_mdo.trajectory.first_stage import simulate_first_stage
 
 CASE = Path(__file__).resolve().parents[1] / "cases" / "maddock_validation.toml"
@@ -42,9 +43,14 @@ TABLE_3_2 = dict(orbit_altitude_km=600.0, orbit_inclination_deg=88.2, launch_alt
                  upper_stage_aoa_duration_s=200.0)
 PAYLOAD_KG = 500.0  # Maddock et al., abstract: 500 kg to LEO
 
-# Tolerances (stated, not fitted): engines are sized to Table 3.1 -> 1 %; total masses 5 %;
-# dry masses 10 %, about twice the thesis model's own deviation (+5.4 % / -5.5 %).
-TOL_ENGINE, TOL_TOTAL, TOL_DRY = 0.01, 0.05, 0.10
+# Tolerances (stated, not fitted; the reproduction report uses the same table): engines are
+# sized to Table 3.1 -> 1 %; total masses 5 %; dry masses 10 %, about twice the thesis
+# model's own deviation (+5.4 % / -5.5 %).
+_REPORT_KEY = {"thrust_vac_kN": "thrust_kN", "isp_vac_s": "isp_s"}  # summary key -> thesis key
+
+
+def tol(stage: str, key: str) -> float:
+    return rel_tol(f"{stage}.{_REPORT_KEY.get(key, key)}", "Table 3.1")
 
 UPPER_STAGE_DRY_MISS = (
     "known miss: the Roskam/Table 2.1 relations of this mass model give the Maddock upper "
@@ -86,24 +92,24 @@ def test_case_carries_the_table_3_2_inputs(config):
 @pytest.mark.parametrize("stage", ["first_stage", "upper_stage"])
 @pytest.mark.parametrize("key", ["thrust_vac_kN", "isp_vac_s"])
 def test_engines_reproduce_table_3_1(vehicle, stage, key):
-    assert vehicle[stage][key] == pytest.approx(TABLE_3_1[stage][key][0], rel=TOL_ENGINE)
+    assert vehicle[stage][key] == pytest.approx(TABLE_3_1[stage][key][0], rel=tol(stage, key))
 
 
 def test_first_stage_masses_reproduce_table_3_1(vehicle):
     fs = vehicle["first_stage"]
     assert fs["total_mass_kg"] == pytest.approx(TABLE_3_1["first_stage"]["total_mass_kg"][0],
-                                                rel=TOL_TOTAL)
+                                                rel=tol("first_stage", "total_mass_kg"))
     assert fs["dry_mass_kg"] == pytest.approx(TABLE_3_1["first_stage"]["dry_mass_kg"][0],
-                                              rel=TOL_DRY)
+                                              rel=tol("first_stage", "dry_mass_kg"))
 
 
 @pytest.mark.xfail(strict=True, reason=UPPER_STAGE_DRY_MISS)
 def test_upper_stage_masses_reproduce_table_3_1(vehicle):
     us = vehicle["upper_stage"]
     assert us["dry_mass_kg"] == pytest.approx(TABLE_3_1["upper_stage"]["dry_mass_kg"][0],
-                                              rel=TOL_DRY)
+                                              rel=tol("upper_stage", "dry_mass_kg"))
     assert us["total_mass_kg"] == pytest.approx(TABLE_3_1["upper_stage"]["total_mass_kg"][0],
-                                                rel=TOL_TOTAL)
+                                                rel=tol("upper_stage", "total_mass_kg"))
 
 
 def test_mass_bookkeeping_as_table_3_1(vehicle):

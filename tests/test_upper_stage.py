@@ -6,6 +6,7 @@ import openmdao.api as om
 import pytest
 
 from tsto_mdo.constants import G0, R_EARTH
+from tsto_mdo.reporting.tolerances import rel_tol
 from tsto_mdo.physics.orbits import MU_EQ314, InPlaneState, hohmann_delta_v, sso_inclination
 from tsto_mdo.trajectory.states import StageThrust, StagingState
 from tsto_mdo.trajectory.upper_stage import (HISTORY_DT, UpperStageInputs, fly_from_state,
@@ -81,9 +82,11 @@ def test_baseline_reaches_600_km_circular(baseline):
 
 def test_baseline_budget_matches_table_4_5(baseline):
     d = baseline.delta_v_dict()
-    assert d["flight_velocity"] == pytest.approx(TABLE_4_5["flight_velocity"], rel=0.03)
-    assert d["gravity_loss"] == pytest.approx(TABLE_4_5["gravity_loss"], rel=0.15)
-    assert d["total"] == pytest.approx(TABLE_4_5["total"], rel=0.03)
+    assert d["flight_velocity"] == pytest.approx(TABLE_4_5["flight_velocity"],
+                                                rel=rel_tol("upper_stage_delta_v.flight_velocity"))
+    assert d["gravity_loss"] == pytest.approx(TABLE_4_5["gravity_loss"],
+                                                rel=rel_tol("upper_stage_delta_v.gravity_loss"))
+    assert d["total"] == pytest.approx(TABLE_4_5["total"], rel=rel_tol("upper_stage_delta_v.total"))
     # flight velocity = inertial circular speed at 600 km - inertial staging speed
     assert d["flight_velocity"] == pytest.approx(
         math.sqrt(MU_EQ314 / (R_EARTH + 600e3)) - baseline.initial_state.velocity, rel=1e-6)
@@ -328,8 +331,10 @@ def test_baseline_case_from_real_first_stage(chained):
     assert res.reached and res.propellant_remaining >= 0.0
     assert res.apogee_altitude == pytest.approx(600e3, abs=5e3)
     assert res.perigee_altitude == pytest.approx(600e3, abs=5e3)
-    assert res.budget.flight_velocity == pytest.approx(TABLE_4_5["flight_velocity"], rel=0.03)
-    assert res.budget.gravity_loss == pytest.approx(TABLE_4_5["gravity_loss"], rel=0.15)
+    assert res.budget.flight_velocity == pytest.approx(TABLE_4_5["flight_velocity"],
+                                                rel=rel_tol("upper_stage_delta_v.flight_velocity"))
+    assert res.budget.gravity_loss == pytest.approx(TABLE_4_5["gravity_loss"],
+                                                rel=rel_tol("upper_stage_delta_v.gravity_loss"))
     assert res.history.time[0] == pytest.approx(fs.staging.time)
 
 
@@ -338,7 +343,7 @@ def test_baseline_case_from_real_first_stage(chained):
                    "delta-V spent is ~3.3 % below Table 4.5's total")
 def test_baseline_chained_total_delta_v(chained):
     _fs, res = chained
-    assert res.budget.total == pytest.approx(TABLE_4_5["total"], rel=0.03)
+    assert res.budget.total == pytest.approx(TABLE_4_5["total"], rel=rel_tol("upper_stage_delta_v.total"))
 
 
 def test_component_end_angle_matches_function_and_has_its_partial():

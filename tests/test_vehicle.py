@@ -7,6 +7,7 @@ import pytest
 from tsto_mdo.case import load_case, with_overrides
 from tsto_mdo.groups.vehicle import build_vehicle_problem, mass_loop_convergence, vehicle_summary
 from tsto_mdo.physics.mass import FIRST_STAGE_ROWS, UPPER_STAGE_ROWS
+from tsto_mdo.reporting.tolerances import rel_tol
 
 CASES = Path(__file__).resolve().parents[1] / "cases"
 
@@ -38,9 +39,11 @@ def test_baseline_masses_table_4_1(baseline):
     fs, us = s["first_stage"], s["upper_stage"]
     print(f"\nfirst stage dry {fs['dry_mass_kg']:.0f} kg (thesis 6998), total {fs['total_mass_kg']:.0f} kg "
           f"(43556); upper stage dry {us['dry_mass_kg']:.0f} kg (308)")
-    assert fs["dry_mass_kg"] == pytest.approx(BASELINE["fs_dry"], rel=0.05)
-    assert fs["total_mass_kg"] == pytest.approx(BASELINE["fs_total"], rel=0.03)
-    assert us["dry_mass_kg"] == pytest.approx(BASELINE["us_dry"], rel=0.15)
+    tol = {k: rel_tol(k, "Table 4.1") for k in ("first_stage.dry_mass_kg", "first_stage.total_mass_kg",
+                                                "upper_stage.dry_mass_kg")}
+    assert fs["dry_mass_kg"] == pytest.approx(BASELINE["fs_dry"], rel=tol["first_stage.dry_mass_kg"])
+    assert fs["total_mass_kg"] == pytest.approx(BASELINE["fs_total"], rel=tol["first_stage.total_mass_kg"])
+    assert us["dry_mass_kg"] == pytest.approx(BASELINE["us_dry"], rel=tol["upper_stage.dry_mass_kg"])
     assert fs["propellant_mass_fraction"] == pytest.approx(30000.0 / fs["total_mass_kg"])
     assert us["propellant_mass_fraction"] == pytest.approx(6000.0 / (6000.0 + us["dry_mass_kg"] + 250.0))
 
@@ -112,8 +115,8 @@ def test_parallel_layout_section_5_2(baseline, parallel):
     print(f"\nparallel 22 t: dry {dry_par:.0f} kg (thesis 5234), series 22 t: {dry_ser:.0f} kg, "
           f"change vs baseline {100 * change:.1f} % (thesis {100 * PARALLEL_22T['fs_dry_change']:.1f} %)")
     assert dry_par < dry_ser  # lower at equal propellant (shorter, stubbier fuselage)
-    assert dry_par == pytest.approx(PARALLEL_22T["fs_dry"], rel=0.10)
-    assert change == pytest.approx(PARALLEL_22T["fs_dry_change"], rel=0.10)
+    assert dry_par == pytest.approx(PARALLEL_22T["fs_dry"], rel=rel_tol("first_stage.dry_mass_kg", "Table 5.2"))
+    assert change == pytest.approx(PARALLEL_22T["fs_dry_change"], rel=rel_tol("first_stage_dry_mass_change_pct"))
     assert par["first_stage"]["fuselage_length_m"] < series22["first_stage"]["fuselage_length_m"]
 
 

@@ -63,6 +63,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ..case import CaseConfig, CaseError, load_case, to_dict, with_overrides
+from ..components.errors import discipline_from_traceback
 from ..groups.mission import DESIGN_VARIABLES
 
 
@@ -636,6 +637,10 @@ def short_message(msg: str) -> str:
 
 
 _PARTS = ("input", "vehicle", "first_stage", "upper_stage")  # the model's execution order
+# the part of OUTPUTS a failing discipline (components/errors.py) computes: it and the later
+# parts hold the previous case's values
+_FAILED_PART = {"vehicle": "vehicle", "aero": "first_stage", "first_stage_trajectory": "first_stage",
+                "upper_stage_trajectory": "upper_stage"}
 
 
 def _valid_parts(success: bool, msg: str) -> tuple[str, ...]:
@@ -643,15 +648,15 @@ def _valid_parts(success: bool, msg: str) -> tuple[str, ...]:
 
     After a failure, the parts that ran before the failing one hold this case's values; the
     failing part and those after it hold the previous case's (stale), so they are dropped.
+    The failing discipline is the type of the recorded error (a DisciplineAnalysisError);
+    any other failure (a solver's, say) keeps only the inputs.
     """
     if success:
         return _PARTS
-    msg = short_message(msg)  # the exception line names the failing component
-    if "upper_stage_trajectory" in msg or "size_to_orbit" in msg:
-        return _PARTS[:3]
-    if "first_stage_flight" in msg or "first_stage_trajectory" in msg or "'aero'" in msg:
-        return _PARTS[:2]
-    return _PARTS[:1]
+    discipline = discipline_from_traceback(msg)
+    if discipline is None:
+        return _PARTS[:1]
+    return _PARTS[:_PARTS.index(_FAILED_PART[discipline])]
 
 
 def _parse_counter(name: str) -> int:

@@ -16,7 +16,8 @@ from pathlib import Path
 
 from ..case import load_case
 from ..data import thesis_tables
-from ..reporting.comparison import build_tables, markdown_table
+from ..reporting.comparison import build_tables, class_counts, markdown_table
+from ..reporting.row_classes import CALIBRATED, RULES
 from .doe import DoeResult, resolve_case, run_doe
 
 REPO = Path(__file__).resolve().parents[2]
@@ -201,8 +202,7 @@ def write_report(results: dict, tables: dict, figures: dict, path: Path) -> Path
     """reports/reproduction.md: per study, the thesis tables beside ours and the figures."""
     path.parent.mkdir(parents=True, exist_ok=True)
     signs = [r.sign_agrees for rows in tables.values() for r in rows if r.sign_agrees is not None]
-    n_rows = sum(len(v) for v in tables.values())
-    computed = sum(1 for rows in tables.values() for r in rows if math.isfinite(r.ours))
+    counts = class_counts(tables)
     lines = [
         "# Reproduction of the thesis studies",
         "",
@@ -215,8 +215,21 @@ def write_report(results: dict, tables: dict, figures: dict, path: Path) -> Path
         "sign agrees with the thesis. Rows of a failed case show n/a with the reason; no thesis "
         "number is left out. Thrust and Isp are compared as vacuum values (see cases/baseline.toml).",
         "",
-        f"Summary: {n_rows} thesis numbers, {computed} computed; sensitivity signs agree in "
-        f"{sum(signs)} of {len(signs)} changes.",
+        "Each row has a *class* (tsto_mdo/reporting/row_classes.py): *input* when ours is a case "
+        "input (or follows from inputs alone, or is a target the model is steered to), *calibrated* "
+        "when an input the thesis does not print was chosen to make that number match (the input is "
+        "named), *predicted* otherwise. *tol %* is the relative tolerance the tests hold that "
+        "quantity to (tsto_mdo/reporting/tolerances.py, the table the tests import; '-' where no "
+        "test compares it with the thesis; Table 3.1 is held to its published column, as "
+        "tests/test_maddock.py does), *within* says whether a predicted number meets it.",
+        "",
+        f"Summary: {counts.sentence()}; sensitivity signs agree in {sum(signs)} of {len(signs)} changes.",
+        "",
+        "Calibrated inputs (what each was chosen to reproduce):",
+        "",
+        *[f"- {', '.join(f'`{k}`' for k in r.inputs)} -> {', '.join(r.keys)}"
+          f"{' (baseline case)' if r.cases == 'baseline' else ''}: {r.why}"
+          for r in RULES if r.cls == CALIBRATED],
         "",
         "| study | cases | ok | failed |",
         "| :--- | ---: | ---: | ---: |",
@@ -261,5 +274,6 @@ def reproduce(studies_dir="cases/studies", report_path="reports/reproduction.md"
     write_report(results, tables, figs, report_path)
     signs = [r.sign_agrees for rows in tables.values() for r in rows if r.sign_agrees is not None]
     summary = (f"{len(results)} studies, {sum(len(r.plan) for r in results.values())} cases; "
+               f"{class_counts(tables).sentence()}; "
                f"sensitivity signs agree in {sum(signs)} of {len(signs)}; report: {report_path}")
     return ReproduceResult(results, tables, report_path, [p for v in figs.values() for p in v], summary)

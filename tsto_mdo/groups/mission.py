@@ -39,6 +39,7 @@ import openmdao.api as om
 from ..aero.tables import alpha_grid, mach_grids
 from ..case import CaseConfig, CaseError
 from ..components.aero import AERO_INPUT_PROMOTES, AERO_OUTPUT_PROMOTES, Aerodynamics
+from ..components.errors import raise_as_discipline
 from ..components.first_stage_trajectory import FirstStageTrajectoryComp
 from ..components.upper_stage_trajectory import UpperStageTrajectory
 from ..trajectory.upper_stage import steering_end_gamma, target_inclination
@@ -196,6 +197,7 @@ class Mission(om.Group):
         for label, comp in (("vehicle", veh), ("aero", aero), ("first_stage_trajectory", fs),
                             ("upper_stage_trajectory", us)):
             _time_compute(comp, label, self.timing)
+            raise_as_discipline(comp, label)  # its failures name it (components/errors.py)
 
         if coupled_q or c.model.size_to_orbit:
             if c.model.size_to_orbit:

@@ -7,12 +7,18 @@ tables (4.2-4.5, 4.7) also compare the sign of each change from the baseline.
 ``lookup(study, label, output)`` supplies our numbers (a DOE output name of
 :data:`tsto_mdo.drivers.doe.OUTPUTS`, NaN when not computed); ``config_value(study, label,
 key)`` an input of the case as run (a dotted case key).
+
+Each row is classed input / calibrated / predicted (:mod:`.row_classes`) and, where a test
+holds that quantity to the thesis, checked against the same tolerance (:mod:`.tolerances`).
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 from typing import Callable
+
+from .row_classes import PREDICTED, Rule, classify
+from .tolerances import TOLERANCE_REFERENCE, rel_tol
 
 Lookup = Callable[[str, str, str], float]
 
@@ -27,6 +33,40 @@ class Row:
     note: str = ""
     thesis_base: float | None = None  # baseline values of a sensitivity row
     ours_base: float | None = None
+    key: str = ""  # the thesis key: ``quantity``, or "<stage>_delta_v.<term>" for a budget row
+    published: float | None = None  # Table 3.1: the published (Maddock et al.) figure
+
+    def __post_init__(self):
+        self.key = self.key or self.quantity
+
+    @property
+    def rule(self) -> Rule:
+        """Its classification rule (row_classes.RULES): input, calibrated or predicted."""
+        return classify(self.table, self.column, self.key)
+
+    @property
+    def cls(self) -> str:
+        return self.rule.cls
+
+    @property
+    def tolerance(self) -> float | None:
+        """The relative tolerance the tests hold this quantity to (None: no test does)."""
+        return rel_tol(self.key, self.table)
+
+    @property
+    def reference(self) -> float:
+        """The figure the tests compare with: the thesis's, or Table 3.1's published one."""
+        if TOLERANCE_REFERENCE.get(self.table) == "published" and self.published is not None:
+            return self.published
+        return self.thesis
+
+    @property
+    def within_tolerance(self) -> bool | None:
+        """|ours - reference| <= tol |reference| (None: no tolerance, or not computed)."""
+        tol = self.tolerance
+        if tol is None or not _finite(self.ours):
+            return None
+        return abs(self.ours - self.reference) <= tol * abs(self.reference)
 
     @property
     def diff_pct(self) -> float:
@@ -146,7 +186,7 @@ def _case_rows(table, column, entries, study, label, lookup, config_value, *, ba
         elif key in _INPUTS:
             ck, scale = _INPUTS[key]
             ours = config_value(study, label, ck) * scale
-            note = "input"
+            note = "case value"  # read from the case as run, not a model output
         elif key in _CHANGES:
             out = _CHANGES[key]
             ours = _change(lookup(study, label, out), lookup(study, base_label, out))
@@ -159,7 +199,7 @@ def _case_rows(table, column, entries, study, label, lookup, config_value, *, ba
             ours, note = math.nan, "no model counterpart"
         if not _finite(ours) and not note:
             note = "not computed (case failed)"
-        elif not _finite(ours) and note in ("vacuum", "input"):
+        elif not _finite(ours) and note in ("vacuum", "case value"):
             note += "; not computed (case failed)"
         rows.append(Row(table, column, key, value, ours, note))
     return rows
@@ -177,7 +217,8 @@ def _budget_rows(table, column, thesis_budget, thesis_base, study, label, lookup
         rows.append(Row(table, column, term, thesis_budget[term], ours,
                         "" if _finite(ours) else "not computed (case failed)",
                         thesis_base=None if thesis_base is None else thesis_base.get(term),
-                        ours_base=None if thesis_base is None else lookup(bs, "baseline", out)))
+                        ours_base=None if thesis_base is None else lookup(bs, "baseline", out),
+                        key=f"{prefix}_delta_v.{term}"))
     return rows
 
 
@@ -210,6 +251,7 @@ def build_tables(thesis: dict, lookup: Lookup, config_value) -> "dict[str, list[
             r = _case_rows("Table 3.1", "Maddock validation", [(k, pair["thesis_model"])], CASE_STUDIES,
                            "maddock", lookup, config_value)[0]
             r.note = (r.note + "; " if r.note else "") + f"published {pair['published']:g}"
+            r.published = float(pair["published"])
             rows.append(r)
     tables["Table 3.1"] = rows
 
@@ -283,22 +325,71 @@ def _smart(x) -> str:
     return f"{x:.0f}" if ax >= 1000 else (f"{x:.1f}" if ax >= 10 else f"{x:.3g}")
 
 
+def _class_cell(r: Row) -> str:
+    return r.rule.label
+
+
+def _tol_cells(r: Row) -> str:
+    """The test tolerance [%] and, for a predicted row, whether ours is within it."""
+    tol = r.tolerance
+    tol_s = "-" if tol is None else f"{100 * tol:g}"
+    if r.cls != PREDICTED or tol is None:
+        within = "-"
+    else:
+        within = {True: "yes", False: "**no**", None: "n/a"}[r.within_tolerance]
+    return f"{tol_s} | {within}"
+
+
 def markdown_table(rows: list[Row]) -> str:
-    """A markdown table; sensitivity rows get the change columns and the sign check."""
+    """A markdown table; sensitivity rows get the change columns and the sign check.
+
+    Every row shows its class (input / calibrated: the input / predicted), the tolerance
+    the tests hold that quantity to (tol %, "-" if none) and, for a predicted row, whether
+    ours is within it.
+    """
     sens = any(r.thesis_base is not None for r in rows)
     if sens:
-        head = ("| case | quantity | thesis | ours | diff % | thesis change % | our change % | sign agrees |\n"
-                "| :--- | :--- | ---: | ---: | ---: | ---: | ---: | :---: |")
+        head = ("| case | quantity | class | thesis | ours | diff % | tol % | within | thesis change % | "
+                "our change % | sign agrees |\n"
+                "| :--- | :--- | :--- | ---: | ---: | ---: | ---: | :---: | ---: | ---: | :---: |")
     else:
-        head = "| case | quantity | thesis | ours | diff % | note |\n| :--- | :--- | ---: | ---: | ---: | :--- |"
+        head = ("| case | quantity | class | thesis | ours | diff % | tol % | within | note |\n"
+                "| :--- | :--- | :--- | ---: | ---: | ---: | ---: | :---: | :--- |")
     lines = [head]
     for r in rows:
+        common = (f"| {r.column} | {r.quantity} | {_class_cell(r)} | {_smart(r.thesis)} | {_smart(r.ours)} | "
+                  f"{_num(r.diff_pct)} | {_tol_cells(r)} |")
         if sens:
             agrees = {True: "yes", False: "**no**", None: "-"}[r.sign_agrees]
-            lines.append(f"| {r.column} | {r.quantity} | {_smart(r.thesis)} | {_smart(r.ours)} | "
-                         f"{_num(r.diff_pct)} | {_num(r.thesis_change_pct)} | {_num(r.ours_change_pct)} | "
-                         f"{agrees} |")
+            lines.append(f"{common} {_num(r.thesis_change_pct)} | {_num(r.ours_change_pct)} | {agrees} |")
         else:
-            lines.append(f"| {r.column} | {r.quantity} | {_smart(r.thesis)} | {_smart(r.ours)} | "
-                         f"{_num(r.diff_pct)} | {r.note} |")
+            lines.append(f"{common} {r.note} |")
     return "\n".join(lines)
+
+
+@dataclass
+class ClassCounts:
+    """How many report rows of each class; of the predicted, how many match the thesis."""
+    total: int
+    by_class: dict
+    predicted_computed: int
+    predicted_with_tolerance: int  # computed, and some test holds the quantity to the thesis
+    predicted_within: int
+
+    def sentence(self) -> str:
+        c = self.by_class
+        return (f"{self.total} thesis numbers: {c.get('input', 0)} inputs, {c.get('calibrated', 0)} "
+                f"calibrated, {c.get(PREDICTED, 0)} predicted. Of the {c.get(PREDICTED, 0)} predicted, "
+                f"{self.predicted_computed} computed; {self.predicted_with_tolerance} of those have a test "
+                f"tolerance and {self.predicted_within} are within it")
+
+
+def class_counts(tables: "dict[str, list[Row]]") -> ClassCounts:
+    rows = [r for rs in tables.values() for r in rs]
+    by_class: dict = {}
+    for r in rows:
+        by_class[r.cls] = by_class.get(r.cls, 0) + 1
+    pred = [r for r in rows if r.cls == PREDICTED and _finite(r.ours)]
+    with_tol = [r for r in pred if r.tolerance is not None]
+    return ClassCounts(len(rows), by_class, len(pred), len(with_tol),
+                       sum(1 for r in with_tol if r.within_tolerance))
