@@ -1,4 +1,5 @@
-"""Reproduction report: a row for every thesis number, and the signs of Tables 4.2-4.5.
+"""Reproduction report: a row for every thesis number, the signs of Tables 4.2-4.5, and a
+summary that counts only predicted numbers (classes: tests/test_report_classes.py).
 
 The thesis figures come from tsto_mdo/data/thesis_tables.toml (package data, a copy of the published tables).
 The sensitivity studies of Tables 4.2-4.5 (13 cases) run once per session.
@@ -12,8 +13,9 @@ import pytest
 
 from tsto_mdo.data import thesis_tables
 
-from tsto_mdo.reporting.comparison import (FS_BUDGET, SENSITIVITIES, US_BUDGET, build_tables,
+from tsto_mdo.reporting.comparison import (FS_BUDGET, SENSITIVITIES, US_BUDGET, build_tables, class_counts,
                                            expected_row_count, markdown_table)
+from tsto_mdo.reporting.row_classes import CALIBRATED, PREDICTED
 
 ROOT = Path(__file__).resolve().parents[1]
 THESIS = thesis_tables()
@@ -23,14 +25,12 @@ SIGN_STUDIES = {"aspect_ratio", "wing_area", "sweep", "staging_angle"}
 # a model change makes the test fail, so this list is kept true).
 KNOWN = {
     ("Table 4.2", "AR x0.75", "gravity_loss"):
-        "ours +0.5 % vs thesis -1.0 %: the lighter low-AR wing stages faster, our gravity loss grows slightly",
+        "ours +0.1 % vs thesis -1.0 %: the lighter low-AR wing stages faster, our gravity loss grows slightly",
     ("Table 4.4", "sweep 35", "steering_loss"):
-        "thesis values equal at print precision (7.1 / 7.1; its table prints -0.1 %), ours -1.3 %",
+        "thesis values equal at print precision (7.1 / 7.1; its table prints -0.1 %), ours -1.2 %",
     ("Table 4.4", "sweep 55", "aerodynamic_loss"):
-        "ours -4.9 % vs thesis +4.1 %: our supersonic arrow-wing drag falls with sweep faster than the "
+        "ours -1.9 % vs thesis +4.1 %: our supersonic arrow-wing drag falls with sweep faster than the "
         "subsonic drag rises",
-    ("Table 4.4", "sweep 55", "pressure_loss"):
-        "ours -0.02 % vs thesis +1.7 %: pressure loss follows the ascent profile, almost unchanged here",
     ("Table 4.5", "gamma 70", "steering_loss"):
         "ours falls (-23 %), thesis +10.3 %: the study re-chooses the pitch-over per angle (120 s "
         "at 70 deg, most propellant left), a shorter steering phase than the thesis's hand-tuned profile",
@@ -51,12 +51,17 @@ def _sign_params():
 
 
 @pytest.fixture(scope="module")
-def tables(tmp_path_factory):
+def studies(tmp_path_factory):
     from tsto_mdo.drivers.reproduce import make_lookups, run_studies
     out = tmp_path_factory.mktemp("studies")
     results = run_studies(ROOT / "cases" / "studies", out, only=SIGN_STUDIES, progress=False)
     lookup, config_value = make_lookups(results)
-    return build_tables(THESIS, lookup, config_value)
+    return results, build_tables(THESIS, lookup, config_value)
+
+
+@pytest.fixture(scope="module")
+def tables(studies):
+    return studies[1]
 
 
 def test_every_thesis_number_has_a_row():
@@ -103,3 +108,24 @@ def test_sensitivity_sign_agrees(tables, ident):
     row = next(r for r in tables[table] if r.column == column and r.quantity == term)
     assert row.sign_agrees is True, (f"{table} {column} {term}: thesis {row.thesis_change_pct:+.2f} %, "
                                      f"ours {row.ours_change_pct:+.2f} %")
+
+
+def test_report_summary_counts_only_predicted_numbers(studies, tmp_path):
+    """The summary line counts the predicted rows and those within the tests' tolerance;
+    every table row shows its class."""
+    from tsto_mdo.drivers.reproduce import write_report
+    results, tables = studies
+    text = write_report(results, tables, {}, tmp_path / "reproduction.md").read_text()
+    counts = class_counts(tables)
+    summary = next(ln for ln in text.splitlines() if ln.startswith("Summary:"))
+    assert f"{counts.by_class[PREDICTED]} predicted" in summary
+    assert f"{counts.predicted_within} are within it" in summary
+    # only Tables 4.2-4.5 were run: their predicted rows are the computed ones, and the
+    # calibrated baseline pressure loss and total (3 first-stage tables) are not counted
+    sens = [r for name in ("Table 4.2", "Table 4.3", "Table 4.4", "Table 4.5") for r in tables[name]]
+    assert sum(1 for r in sens if r.cls == CALIBRATED) == 6
+    predicted = [r for r in sens if r.cls == PREDICTED and math.isfinite(r.ours)]
+    assert counts.predicted_computed == len(predicted) > 60
+    assert counts.predicted_within == sum(1 for r in predicted if r.within_tolerance)
+    assert 0 < counts.predicted_within < counts.predicted_with_tolerance  # the known misses count
+    assert "| baseline | pressure_loss | calibrated: first_stage.engine.chamber_pressure_MPa |" in text

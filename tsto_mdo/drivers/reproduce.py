@@ -69,6 +69,14 @@ def run_studies(studies_dir, out_root, *, procs: int = 1, resume: bool = False, 
     return results
 
 
+def case_as_run(res: DoeResult, label: str):
+    """The full case config of one case of a sweep (None if it cannot be resolved)."""
+    if not getattr(res, "source", None):
+        return None
+    planned = next((p for p in res.plan if p.label == label), None)
+    return resolve_case(load_case(res.source), planned).full_config if planned is not None else None
+
+
 def make_lookups(results: dict[str, DoeResult]):
     """(lookup, config_value) over sweep results, for :func:`build_tables`."""
     configs: dict = {}
@@ -87,10 +95,7 @@ def make_lookups(results: dict[str, DoeResult]):
         if res is None:
             return math.nan
         if (study, label) not in configs:
-            config = load_case(res.source) if getattr(res, "source", None) else None
-            planned = next((p for p in res.plan if p.label == label), None)
-            configs[(study, label)] = (resolve_case(config, planned).full_config
-                                       if config is not None and planned is not None else None)
+            configs[(study, label)] = case_as_run(res, label)
         cfg = configs[(study, label)]
         if cfg is None:
             return math.nan

@@ -35,6 +35,8 @@ class Row:
     ours_base: float | None = None
     key: str = ""  # the thesis key: ``quantity``, or "<stage>_delta_v.<term>" for a budget row
     published: float | None = None  # Table 3.1: the published (Maddock et al.) figure
+    study: str = ""  # where ours comes from: the study (cases/studies/<study>.toml) and case label
+    label: str = ""
 
     def __post_init__(self):
         self.key = self.key or self.quantity
@@ -201,7 +203,7 @@ def _case_rows(table, column, entries, study, label, lookup, config_value, *, ba
             note = "not computed (case failed)"
         elif not _finite(ours) and note in ("vacuum", "case value"):
             note += "; not computed (case failed)"
-        rows.append(Row(table, column, key, value, ours, note))
+        rows.append(Row(table, column, key, value, ours, note, study=study, label=label))
     return rows
 
 
@@ -218,7 +220,7 @@ def _budget_rows(table, column, thesis_budget, thesis_base, study, label, lookup
                         "" if _finite(ours) else "not computed (case failed)",
                         thesis_base=None if thesis_base is None else thesis_base.get(term),
                         ours_base=None if thesis_base is None else lookup(bs, "baseline", out),
-                        key=f"{prefix}_delta_v.{term}"))
+                        key=f"{prefix}_delta_v.{term}", study=study, label=label))
     return rows
 
 
