@@ -72,7 +72,8 @@ def _cmd_reproduce(args) -> int:
     from .drivers.reproduce import reproduce
     try:
         result = reproduce(studies_dir=args.studies, report_path=args.report, out_root=args.out,
-                           procs=args.procs, resume=args.resume)
+                           procs=args.procs, resume=args.resume,
+                           only=set(args.only) if args.only else None)
     except KeyboardInterrupt as exc:
         print(f"\ntsto: {exc}", file=sys.stderr)
         return 130
@@ -108,6 +109,8 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--out", default="out/studies", help="folder of the sweeps' records")
     rep.add_argument("--procs", type=int, default=1, help="MPI processes per sweep")
     rep.add_argument("--resume", action="store_true", help="keep earlier records (default: rerun all)")
+    rep.add_argument("--only", nargs="+", metavar="STUDY",
+                     help="run only these studies (file stems of --studies, e.g. aspect_ratio)")
     rep.set_defaults(func=_cmd_reproduce)
     return parser
 
