@@ -327,10 +327,6 @@ def _smart(x) -> str:
     return f"{x:.0f}" if ax >= 1000 else (f"{x:.1f}" if ax >= 10 else f"{x:.3g}")
 
 
-def _class_cell(r: Row) -> str:
-    return r.rule.label
-
-
 def _tol_cells(r: Row) -> str:
     """The test tolerance [%] and, for a predicted row, whether ours is within it."""
     tol = r.tolerance
@@ -359,7 +355,7 @@ def markdown_table(rows: list[Row]) -> str:
                 "| :--- | :--- | :--- | ---: | ---: | ---: | ---: | :---: | :--- |")
     lines = [head]
     for r in rows:
-        common = (f"| {r.column} | {r.quantity} | {_class_cell(r)} | {_smart(r.thesis)} | {_smart(r.ours)} | "
+        common = (f"| {r.column} | {r.quantity} | {r.rule.label} | {_smart(r.thesis)} | {_smart(r.ours)} | "
                   f"{_num(r.diff_pct)} | {_tol_cells(r)} |")
         if sens:
             agrees = {True: "yes", False: "**no**", None: "-"}[r.sign_agrees]

@@ -54,6 +54,7 @@ def _input(key: str, case_key: str, why: str = "set by the case file") -> Rule:
     return Rule((key,), INPUT, (case_key,), why)
 
 
+CHAPTER_5 = ("Table 5.1", "Table 5.2", "Reverse take-off table (5.3)", "Table 5.4")
 _ENGINE = "the engine is sized to the table: mass flow = F / (Isp g0), exit diameter solved for the Isp"
 _Q_DIVE = ("the one calibrated structural input: q_L chosen so that the baseline's dry mass is "
            "Table 4.1's 6998 kg (cases/baseline.toml)")
@@ -109,9 +110,15 @@ RULES: tuple[Rule, ...] = (
          "Isp g0 ln(m0 / m_f) of the calibrated Isp and dry mass and the input propellant",
          cases=BASELINE),
     # ------------------------------------------------------------------ predictions
-    # a case other than the baseline: the mass model with the baseline's calibration
+    # a chapter-5 case: the mass model with the baseline's calibration (a total mass is mostly
+    # the input propellant, so its relative error is the dry masses' diluted)
     Rule(("first_stage.dry_mass_kg", "first_stage.total_mass_kg", "first_stage.propellant_mass_fraction_pct"),
-         PREDICTED, cases=OTHERS),
+         PREDICTED, cases=OTHERS, tables=CHAPTER_5,
+         why="the baseline's structural inputs, not re-calibrated on this case"),
+    # the Maddock vehicle: not re-calibrated either; its planform is the X-34's scaled with the
+    # fuselage (cases/maddock_validation.toml also reports the X-34-size alternative: -9.5 %)
+    Rule(("first_stage.dry_mass_kg", "first_stage.total_mass_kg"), PREDICTED, tables=("Table 3.1",),
+         why="propellant masses from the published column; dry masses the model's"),
     Rule(("upper_stage.dry_mass_kg", "upper_stage.total_mass_kg", "upper_stage.propellant_mass_fraction_pct"),
          PREDICTED, why="no upper-stage input is calibrated on a mass"),
     Rule(("fuselage.length_m",), PREDICTED),
