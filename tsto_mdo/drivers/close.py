@@ -109,14 +109,18 @@ def close(path_or_config, out_dir: str | Path | None = None, *, verbose: bool = 
     name, margin = binding_requirement(summary)
     pmf = float(summary.get("upper_stage", {}).get("propellant_mass_fraction", float("nan")))
     status = "closed" if closed else "cannot close"
+    # "cannot close" from an optimizer that stopped unconverged may still have a closed design
+    # elsewhere: the optimizer's own verdict is kept beside the status
     summary["closure"] = {"status": status, "binding_requirement": name, "binding_margin": margin,
-                          "worst_violation": violation, "propellant_mass_fraction": pmf}
+                          "worst_violation": violation, "propellant_mass_fraction": pmf,
+                          "optimizer_converged": bool(result.success)}
     if out_dir is not None:
         from ..reporting.summary import write_summary
         write_summary(summary, Path(out_dir))
     lines = [result.report, "",
              f"Closure: {status}" + ("" if closed else f"; binding requirement: {name} "
-                                                       f"(margin {margin:+.4g})"),
+                                                       f"(margin {margin:+.4g})")
+             + ("" if result.success else " (the optimizer stopped unconverged)"),
              f"upper-stage propellant mass fraction {pmf:.5f}"]
     return ClosureResult(status=status, binding_requirement=name, worst_violation=violation,
                          propellant_mass_fraction=pmf, optimization=result, report="\n".join(lines))
