@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import json
 import math
-import shutil
 import sqlite3
 from pathlib import Path
 
@@ -12,6 +11,8 @@ import pytest
 
 from tsto_mdo.case import load_case, with_overrides
 from tsto_mdo.drivers.doe import (DoeError, make_plan, read_records, resolve_case, run_doe)
+
+from mpi_available import mpi_missing
 
 ROOT = Path(__file__).resolve().parents[1]
 BASELINE = ROOT / "cases" / "baseline.toml"
@@ -227,17 +228,7 @@ def test_interrupted_case_is_not_recorded(tmp_path, monkeypatch):
     assert final.ran == 6 and len(final.records) == 8
 
 
-def _mpi_ready() -> str | None:
-    if shutil.which("mpirun") is None:
-        return "OpenMPI not installed (`apt-get install openmpi-bin libopenmpi-dev`; `make test` does it)"
-    try:
-        import mpi4py  # noqa: F401
-    except ImportError:
-        return "mpi4py not installed (`pip install 'tsto-mdo[mpi]'`; `make test` does it)"
-    return None
-
-
-@pytest.mark.skipif(_mpi_ready() is not None, reason=str(_mpi_ready()))
+@pytest.mark.skipif(mpi_missing() is not None, reason=str(mpi_missing()))
 def test_mpi_two_processes_equal_serial(tmp_path):
     """8 cases on 2 MPI ranks (round-robin, one SQLite file per rank) = the serial run to 1e-10."""
     path = _write(tmp_path, "eight", EIGHT)

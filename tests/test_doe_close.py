@@ -2,12 +2,13 @@
 from __future__ import annotations
 
 import csv
-import shutil
 from pathlib import Path
 
 import pytest
 
 from tsto_mdo.drivers.doe import run_doe
+
+from mpi_available import mpi_missing
 
 BASELINE = (Path(__file__).resolve().parents[1] / "cases" / "baseline.toml").as_posix()
 
@@ -87,17 +88,7 @@ def test_killed_after_two_points_resumes_to_the_same_csv(tmp_path, uninterrupted
         assert a[cid] == b[cid]
 
 
-def _mpi_ready() -> str | None:
-    if shutil.which("mpirun") is None:
-        return "OpenMPI not installed (`make test` installs it)"
-    try:
-        import mpi4py  # noqa: F401
-    except ImportError:
-        return "mpi4py not installed (`make test` installs it)"
-    return None
-
-
-@pytest.mark.skipif(_mpi_ready() is not None, reason=str(_mpi_ready()))
+@pytest.mark.skipif(mpi_missing() is not None, reason=str(mpi_missing()))
 def test_mpi_closed_sweep_equals_serial(tmp_path, uninterrupted):
     par = run_doe(_case(tmp_path), tmp_path / "mpi", procs=2, progress=False, plots=False)
     assert {rec.source for rec in par.records.values()} == {"closed"}
