@@ -1,19 +1,58 @@
 """OpenVSP / VSPAERO as the vortex-lattice back end (the thesis's own tool, section 2.4.1).
 
-Used only when OpenVSP's Python API (module ``openvsp``) is importable: it is not on
-PyPI, it ships with the OpenVSP distribution (https://openvsp.org/download.php) in
-``python/`` — install it with ``pip install <OpenVSP>/python/openvsp`` (plus its
-``openvsp_config`` / ``utilities`` packages) into the same environment. Without it,
-selecting ``backend = "vspaero"`` raises :class:`VSPAeroUnavailable` saying so.
+Vehicle (:mod:`tsto_mdo.aero.vsp_model`): the case's reference wing, flat, through the
+centreline (why not AVL's exposed wing + body plate: measured there).
 
-Same interface as :class:`tsto_mdo.aero.avl.AVLBackend`: per Mach, C_L0, C_L_alpha and
-k from a three-point alpha sweep (VSPAERO's potential-flow C_L is linear in alpha; k
-from the Trefftz-plane induced drag C_Di = k C_L^2). Geometry: a WING of the same
-panels (one XSec segment per panel, root on the centreline, LE sweep per segment) and
-a FUSELAGE of the BodyShape's length and diameter; VSPAERO's VLM treats the fuselage
-as thin lifting surfaces (the thesis's set-up, Fig. 2.8).
+One solver call per table: OpenVSP's API builds the model and writes the VSPAERO input
+files (``VSPAEROComputeGeometry``, then ``VSPAEROSweep`` with ``StopBeforeRun``) into a
+private temporary directory; the exact Mach and alpha lists go into the set-up file; the
+``vspaero`` executable then runs there as a subprocess over every Mach number and angle
+of attack of the call, its output captured (kept only when ``log_dir`` is given), under
+a timeout. Nothing is written to the current directory and two runs (threads or
+processes) never share files; the OpenVSP model is one per process, so building it is
+serialised by a lock (the solver runs outside the lock).
+
+Why the solver is run directly rather than through ``ExecAnalysis``: OpenVSP only sets
+its solver path when ``vspaero``, ``vsploads`` and ``vspviewer`` sit together; without
+the viewer (a headless install) ``ExecAnalysis`` prints "execv error" and waits forever.
+Here the ``vspaero`` executable is looked up next to the ``openvsp`` module (or on the
+``PATH``); a missing one, or a missing OpenVSP helper package, is a clear
+:class:`VSPAeroUnavailable` at construction (:func:`check_install` for load-time checks);
+the viewer is not needed.
+
+Per Mach: C_L0 and C_L_alpha from a straight line through the inviscid surface lift
+``CLi`` over the angles of attack, and k from the wake-induced drag ``CDiw`` against
+``CLi^2`` (C_Di = k C_L^2). VSPAERO applies its own (Karman-Tsien) compressibility
+correction. The surface-integrated ``CDi`` is not used: it is not mesh-converged.
+
+Mesh convergence, baseline reference wing, M 0.3, alpha 2 and 4 deg, fixed wake (panels
+per half wing, spanwise x chordwise: C_L_alpha [1/rad], k from CDiw, k from surface CDi,
+time for one Mach on a shared 2-core machine):
+    6 x 12: 3.3055, 0.1031, 0.0937, 0.4 s;   12 x 12: 3.2059, 0.1112, 0.0971, 1.2 s;
+   24 x 12: 3.1830, 0.1132, 0.1010, 4.2 s;   48 x 12: 3.1950, 0.1136, 0.1054, 11.7 s;
+   24 x 6:  3.2193, 0.1131, 0.0982, 1.9 s;   24 x 24: 3.1787, 0.1129, 0.1050, 10.0 s.
+Wake: 1 or 3 relaxation iterations give the same values to 4 digits at these angles,
+as does a 10-span, 32-node wake. The default 24 x 12 is within 0.5 % (C_L_alpha) and
+0.4 % (k) of the 48 x 12 and 24 x 24 meshes and of their extrapolation; 12 x 12 misses
+k by 2 %. References (AVL, converged): C_L_alpha 3.187, k 0.1010; DATCOM 3.25. VSPAERO's
+wake k is 12 % above AVL's Trefftz-plane value at every mesh (span efficiency 0.88 vs
+0.99); its surface CDi crosses AVL's value near 24 x 12 while still rising.
+
+VSPAERO's own viscous zero-lift drag of the wing (``CDo``, the thesis's "default method
+of VSPAERO" for C_D0, section 2.4.1) is reported per Mach in ``info["cdo_wing_vspaero"]``
+at the project's reference Reynolds number; it covers the wing only (no body), so it is
+not a vehicle C_D0 and does not replace the friction build-up.
 """
 from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+import threading
+import time
+from collections import OrderedDict
 
 import numpy as np
 import openmdao.api as om
@@ -22,106 +61,326 @@ from .backend import VLMPolar, check_subsonic_mach
 from .geometry import AeroGeometry
 
 INSTALL_HINT = (
-    "the 'vspaero' aero back end needs OpenVSP's Python API (module 'openvsp'), which is "
-    "not on PyPI: download OpenVSP from https://openvsp.org/download.php and install its "
-    "Python packages into this environment, e.g. `pip install <OpenVSP>/python/openvsp "
-    "<OpenVSP>/python/openvsp_config`; or use backend = \"avl\" (the default)")
+    "the 'vspaero' aero back end needs OpenVSP >= 3.40 with its Python API, which is not on "
+    "PyPI. Download OpenVSP from https://openvsp.org/download.php (or build it from "
+    "https://github.com/OpenVSP/OpenVSP) and install its four Python packages from the "
+    "distribution's python/ folder into this environment: `pip install --no-deps "
+    "<OpenVSP>/python/openvsp_config <OpenVSP>/python/utilities <OpenVSP>/python/degen_geom "
+    "<OpenVSP>/python/openvsp` and their undeclared dependencies `pip install six matplotlib`; "
+    "the `vspaero` solver executable must sit in the installed openvsp package folder (or on "
+    "the PATH). On Debian/Ubuntu the OpenVSP libraries also need `apt-get install libxml2 "
+    "libcminpack1`. Or use backend = \"avl\" (the default)")
+
+# The lattice is flat (no camber, twist or incidence), so C_L(0) = 0 and C_Di(0) = 0:
+# two angles give the slope and k, and the fitted intercept C_L0 checks the linearity.
+DEFAULT_ALPHAS_DEG = (2.0, 4.0)
+DEFAULT_TIMEOUT_S = 900.0
+
+_API_LOCK = threading.RLock()  # the OpenVSP model is a per-process singleton
 
 
 class VSPAeroUnavailable(ImportError):
-    """OpenVSP's Python API is not installed."""
+    """OpenVSP's Python API or the VSPAERO solver is not (completely) installed."""
 
 
 def _import_openvsp():
     try:
         import openvsp as vsp  # noqa: PLC0415
     except ImportError as exc:
-        raise VSPAeroUnavailable(INSTALL_HINT) from exc
+        missing = getattr(exc, "name", None) or str(exc)
+        raise VSPAeroUnavailable(f"cannot import OpenVSP (missing module {missing!r}): "
+                                 + INSTALL_HINT) from exc
+    except OSError as exc:  # a shared library of the OpenVSP build is missing
+        raise VSPAeroUnavailable(f"cannot load OpenVSP ({exc}): " + INSTALL_HINT) from exc
     return vsp
 
 
+def solver_executable(vsp) -> str:
+    """Path of the ``vspaero`` executable: next to the openvsp module, OpenVSP's own
+    VSPAERO path, or the PATH; :class:`VSPAeroUnavailable` when there is none."""
+    here = os.path.dirname(os.path.abspath(vsp.__file__))
+    candidates = [os.path.join(here, "vspaero")]
+    try:
+        candidates.append(os.path.join(vsp.GetVSPAEROPath(), "vspaero"))
+    except Exception:  # noqa: BLE001 - an API without the call: fall through to PATH
+        pass
+    on_path = shutil.which("vspaero")
+    if on_path:
+        candidates.append(on_path)
+    for c in candidates:
+        if os.path.isfile(c) and os.access(c, os.X_OK):
+            return c
+    raise VSPAeroUnavailable(f"the VSPAERO solver executable 'vspaero' was not found (looked in "
+                             f"{here} and on the PATH): " + INSTALL_HINT)
+
+
+def check_install() -> str:
+    """Raise :class:`VSPAeroUnavailable` unless OpenVSP and its solver are usable; the
+    solver path otherwise. For load-time checks of a case with backend = "vspaero"."""
+    return solver_executable(_import_openvsp())
+
+
+def read_polar(path: str) -> dict:
+    """Columns of a VSPAERO ``.polar`` file: name -> array (one entry per case)."""
+    with open(path) as f:
+        lines = [ln for ln in f.read().splitlines() if ln.strip()]
+    for i, ln in enumerate(lines):
+        cols = ln.split()
+        if cols[:3] == ["Beta", "Mach", "AoA"]:
+            rows = [[float(v) for v in r.split()] for r in lines[i + 1:]]
+            data = np.array(rows, float).reshape(len(rows), -1)
+            if data.shape[1] != len(cols):
+                raise om.AnalysisError(f"VSPAERO polar {path}: {data.shape[1]} values per row, "
+                                       f"{len(cols)} column names")
+            return {c: data[:, j] for j, c in enumerate(cols)}
+    raise om.AnalysisError(f"VSPAERO polar {path} has no column header")
+
+
 class VSPAeroBackend:
+    """VSPAERO vortex-lattice back end (see the module docstring).
+
+    Options (plain keywords, hashable, as the case gives them):
+    ``wing_spanwise``, ``wing_chordwise``: panels per half-wing (centreline to tip);
+    ``wake_iterations``: VSPAERO wake-relaxation iterations (``WakeIters``);
+    ``wake_nodes``: nodes per trailing wake line (``NumWakeNodes``);
+    ``wing_te_offset_m``: wing root trailing edge ahead of the fuselage base;
+    ``threads``: VSPAERO ``-omp`` processes; ``timeout_s``: solver time limit;
+    ``log_dir``: directory that receives the solver's input, output and log per call.
+    """
     name = "vspaero"
-    _ALPHAS_DEG = (0.0, 2.0, 4.0)
+    _cache: "OrderedDict[tuple, np.ndarray]" = OrderedDict()  # (key, mach) -> values
+    _MAX_CACHE = 4096
 
-    def __init__(self, wake_iterations: int = 3):
+    def __init__(self, wing_spanwise: int | None = None, wing_chordwise: int | None = None,
+                 wake_iterations: int = 1, wake_nodes: int = 8, wing_te_offset_m: float = 0.0,
+                 alphas_deg=DEFAULT_ALPHAS_DEG, threads: int = 1,
+                 timeout_s: float = DEFAULT_TIMEOUT_S, log_dir: str | None = None):
+        from .vsp_model import VSPMesh
+
+        d = VSPMesh()
+        self.mesh = VSPMesh(
+            wing_spanwise=d.wing_spanwise if wing_spanwise is None else wing_spanwise,
+            wing_chordwise=d.wing_chordwise if wing_chordwise is None else wing_chordwise)
+        for name, v, lo, hi in (("wake_iterations", wake_iterations, 1, 50),
+                                ("wake_nodes", wake_nodes, 2, 128), ("threads", threads, 1, 64)):
+            if not (isinstance(v, (int, np.integer)) and lo <= v <= hi):
+                raise ValueError(f"VSPAERO {name} = {v!r}: must be an integer in [{lo}, {hi}]")
+        if not (0.0 <= wing_te_offset_m < 1e3):
+            raise ValueError(f"wing_te_offset_m = {wing_te_offset_m}: must be in [0, 1000) m")
+        if not (np.isfinite(timeout_s) and timeout_s > 0):
+            raise ValueError(f"VSPAERO timeout_s = {timeout_s}: must be > 0")
+        a = tuple(float(v) for v in np.atleast_1d(alphas_deg))
+        if len(a) < 2 or len(set(a)) != len(a) or any(abs(v) > 15 for v in a):
+            raise ValueError(f"VSPAERO alphas_deg = {a}: need >= 2 distinct angles within "
+                             "+-15 deg (the linear range)")
+        self.wake_iterations, self.wake_nodes, self.threads = int(wake_iterations), int(wake_nodes), int(threads)
+        self.wing_te_offset_m = float(wing_te_offset_m)
+        self.alphas_deg, self.timeout_s, self.log_dir = a, float(timeout_s), log_dir
         self.vsp = _import_openvsp()
-        self.wake_iterations = int(wake_iterations)
-        self._cache: dict = {}
+        self.solver = solver_executable(self.vsp)
+        self._extra_inputs: dict = {}
 
-    def _build(self, geom: AeroGeometry):
-        vsp = self.vsp
-        vsp.ClearVSPModel()
-        pf = geom.planform
-        wing = vsp.AddGeom("WING", "")
-        n = np.atleast_1d(geom.root_chords).size
-        for _ in range(n - 1):
-            vsp.InsertXSec(wing, 1, vsp.XS_FOUR_SERIES)
-        for i in range(n):  # XSec i+1 is the outboard end of panel i
-            xs = f"XSec_{i + 1}"
-            vsp.SetDriverGroup(wing, i + 1, vsp.SPAN_WSECT_DRIVER, vsp.ROOTC_WSECT_DRIVER,
-                               vsp.TIPC_WSECT_DRIVER)
-            vsp.SetParmVal(wing, "Span", xs, 0.5 * float(geom.spans[i]))
-            vsp.SetParmVal(wing, "Root_Chord", xs, float(geom.root_chords[i]))
-            vsp.SetParmVal(wing, "Tip_Chord", xs, float(geom.tip_chords[i]))
-            vsp.SetParmVal(wing, "Sweep", xs, float(np.degrees(geom.le_sweeps[i])))
-            vsp.SetParmVal(wing, "Sweep_Location", xs, 0.0)
-            vsp.SetParmVal(wing, "ThickChord", f"XSecCurve_{i}", float(geom.thickness_to_chord[i]))
-        body = geom.body
-        vsp.SetParmVal(wing, "X_Rel_Location", "XForm", body.length - pf.root_chord)
-        fus = vsp.AddGeom("FUSELAGE", "")
-        vsp.SetParmVal(fus, "Length", "Design", body.length)
-        for k in range(vsp.GetNumXSec(vsp.GetXSecSurf(fus, 0))):
-            xsec = vsp.GetXSec(vsp.GetXSecSurf(fus, 0), k)
-            if 0 < k:
-                vsp.SetXSecWidthHeight(xsec, body.diameter, body.diameter)
-        vsp.Update()
-        return wing
+    # ------------------------------------------------------------------ cache key
+    def _key(self, geom: AeroGeometry) -> str:
+        h = hashlib.sha1()
+        for arr in (geom.root_chords, geom.tip_chords, geom.spans, geom.le_sweeps,
+                    geom.thickness_to_chord, geom.body.x, geom.body.area):
+            h.update(np.ascontiguousarray(np.asarray(arr, float)).tobytes())
+        h.update(np.array([geom.body.length, geom.body.diameter], float).tobytes())
+        h.update(repr((self.mesh, self.wake_iterations, self.wake_nodes, self.wing_te_offset_m,
+                       self.alphas_deg)).encode())
+        return h.hexdigest()
 
-    def _sweep(self, geom: AeroGeometry, mach: float):
+    # ------------------------------------------------------------------ one solver call
+    def _write_inputs(self, geom: AeroGeometry, workdir: str, reynolds_cref: float) -> dict:
+        """Build the model and write the VSPAERO input files into ``workdir``."""
+        from .vsp_model import build_model
+
         vsp = self.vsp
         pf = geom.planform
-        vsp.SetAnalysisInputDefaults("VSPAEROComputeGeometry")
-        vsp.ExecAnalysis("VSPAEROComputeGeometry")
-        a = "VSPAEROSweep"
-        vsp.SetAnalysisInputDefaults(a)
-        vsp.SetDoubleAnalysisInput(a, "Sref", [pf.area])
-        vsp.SetDoubleAnalysisInput(a, "bref", [pf.span])
-        vsp.SetDoubleAnalysisInput(a, "cref", [pf.mac])
-        vsp.SetIntAnalysisInput(a, "RefFlag", [0])  # manual reference values
-        vsp.SetDoubleAnalysisInput(a, "AlphaStart", [self._ALPHAS_DEG[0]])
-        vsp.SetDoubleAnalysisInput(a, "AlphaEnd", [self._ALPHAS_DEG[-1]])
-        vsp.SetIntAnalysisInput(a, "AlphaNpts", [len(self._ALPHAS_DEG)])
-        vsp.SetDoubleAnalysisInput(a, "MachStart", [mach])
-        vsp.SetIntAnalysisInput(a, "MachNpts", [1])
-        vsp.SetIntAnalysisInput(a, "WakeNumIter", [self.wake_iterations])
-        vsp.ExecAnalysis(a)
-        rid = vsp.FindLatestResultsID("VSPAERO_Polar")
-        if not rid:
-            raise om.AnalysisError(f"VSPAERO produced no polar at Mach {mach}")
-        cl = np.asarray(vsp.GetDoubleResults(rid, "CLtot"), float)
-        cdi = np.asarray(vsp.GetDoubleResults(rid, "CDi"), float)
-        alpha = np.radians(np.asarray(vsp.GetDoubleResults(rid, "Alpha"), float))
-        cla, cl0 = np.polyfit(alpha, cl, 1)
-        k = np.polyfit(cl**2, cdi, 1)[0]
-        if not (np.isfinite(cla) and cla > 0 and np.isfinite(k) and k > 0):
-            raise om.AnalysisError(f"VSPAERO returned a non-physical polar at Mach {mach}")
-        return cl0, cla, k
+        from .avl import quiet_fortran  # OpenVSP prints the solver command line
 
+        with _API_LOCK, quiet_fortran():
+            model = build_model(vsp, geom, self.mesh, self.wing_te_offset_m)
+            vsp.SetVSP3FileName(os.path.join(workdir, "vehicle.vsp3"))
+            g = "VSPAEROComputeGeometry"
+            vsp.SetAnalysisInputDefaults(g)
+            thick, thin = model.get("thick_set", vsp.SET_NONE), model.get("thin_set", vsp.SET_ALL)
+            vsp.SetIntAnalysisInput(g, "GeomSet", [thick])  # panel-method (thick) surfaces
+            vsp.SetIntAnalysisInput(g, "ThinGeomSet", [thin])  # vortex-lattice surfaces
+            vsp.ExecAnalysis(g)
+            a = "VSPAEROSweep"
+            vsp.SetAnalysisInputDefaults(a)
+            vsp.SetIntAnalysisInput(a, "GeomSet", [thick])
+            vsp.SetIntAnalysisInput(a, "ThinGeomSet", [thin])
+            vsp.SetIntAnalysisInput(a, "RefFlag", [vsp.MANUAL_REF])
+            vsp.SetDoubleAnalysisInput(a, "Sref", [pf.area])
+            vsp.SetDoubleAnalysisInput(a, "bref", [pf.span])
+            vsp.SetDoubleAnalysisInput(a, "cref", [pf.mac])
+            vsp.SetIntAnalysisInput(a, "CGGeomSet", [vsp.SET_NONE])
+            vsp.SetDoubleAnalysisInput(a, "Xcg", [model["x_root_le"] + pf.x_le_mac + 0.25 * pf.mac])
+            vsp.SetDoubleAnalysisInput(a, "ReCref", [reynolds_cref])
+            vsp.SetIntAnalysisInput(a, "WakeNumIter", [self.wake_iterations])
+            vsp.SetIntAnalysisInput(a, "NumWakeNodes", [self.wake_nodes])
+            vsp.SetIntAnalysisInput(a, "NCPU", [self.threads])
+            for k, v in self._extra_inputs.items():  # study hooks (tests/benchmarks)
+                (vsp.SetIntAnalysisInput if isinstance(v, int) else vsp.SetDoubleAnalysisInput)(a, k, [v])
+            vsp.SetIntAnalysisInput(a, "StopBeforeRun", [1])  # write the set-up file only
+            vsp.ExecAnalysis(a)
+            vsp.ClearVSPModel()
+        for ext in (".vspgeom", ".vspaero"):
+            if not os.path.isfile(os.path.join(workdir, "vehicle" + ext)):
+                raise om.AnalysisError(f"OpenVSP did not write the VSPAERO input vehicle{ext}")
+        return model
+
+    def _run(self, geom: AeroGeometry, mach: np.ndarray) -> tuple[dict, dict, str]:
+        """One VSPAERO call over all ``mach`` x ``alphas_deg``: (polar columns, model, log)."""
+        re_cref = self._reynolds_cref(geom, mach)
+        with tempfile.TemporaryDirectory(prefix="tsto_vspaero_") as work:
+            model = self._write_inputs(geom, work, re_cref)
+            _set_cases(os.path.join(work, "vehicle.vspaero"), mach, self.alphas_deg)
+            cmd = [self.solver, "-omp", str(self.threads), "vehicle"]
+            t0 = time.perf_counter()
+            try:
+                p = subprocess.run(cmd, cwd=work, stdin=subprocess.DEVNULL, capture_output=True,
+                                   text=True, timeout=self.timeout_s)
+            except subprocess.TimeoutExpired as exc:
+                raise om.AnalysisError(f"VSPAERO did not finish within {self.timeout_s:.0f} s "
+                                       f"({mach.size} Mach x {len(self.alphas_deg)} alpha); "
+                                       "raise the timeout or coarsen the mesh") from exc
+            elapsed = time.perf_counter() - t0
+            log = p.stdout + p.stderr
+            if self.log_dir:
+                self._keep_log(work, log)
+            polar_file = os.path.join(work, "vehicle.polar")
+            if p.returncode != 0 or not os.path.isfile(polar_file):
+                tail = "\n".join(log.strip().splitlines()[-8:])
+                raise om.AnalysisError(f"VSPAERO failed (exit {p.returncode}) without a polar; "
+                                       f"last output:\n{tail}")
+            cols = read_polar(polar_file)
+            model["lattice_area"] = _lattice_area(os.path.join(work, "vehicle.vspgeom"))
+        model["solve_time_s"] = elapsed
+        model["reynolds_cref"] = re_cref
+        return cols, model, log
+
+    def _reynolds_cref(self, geom: AeroGeometry, mach: np.ndarray) -> float:
+        """Reynolds number on c_ref of VSPAERO's viscous CDo (reported, not used): one
+        value per call, the project's reference condition at the middle Mach."""
+        from .subsonic import reference_reynolds_per_m
+
+        return float(reference_reynolds_per_m(float(np.median(mach)))) * geom.planform.mac
+
+    def _keep_log(self, work: str, log: str) -> None:
+        os.makedirs(self.log_dir, exist_ok=True)
+        stamp = time.strftime("%Y%m%dT%H%M%S") + f"_{os.getpid()}_{threading.get_ident()}"
+        dest = os.path.join(self.log_dir, f"vspaero_{stamp}")
+        os.makedirs(dest, exist_ok=True)
+        for name in ("vehicle.vspaero", "vehicle.polar", "vehicle.history", "vehicle.lod"):
+            src = os.path.join(work, name)
+            if os.path.isfile(src):
+                shutil.copy2(src, dest)
+        with open(os.path.join(dest, "vspaero.log"), "w") as f:
+            f.write(log)
+
+    def _fit(self, cols: dict, model: dict, mach: np.ndarray) -> np.ndarray:
+        """(nM, 4) rows of C_L0, C_L_alpha, k, CDo(alpha 0) from the polar columns."""
+        expected = model["area"]
+        if not np.isclose(model["lattice_area"], expected, rtol=2e-3):
+            raise om.AnalysisError(f"VSPAERO lattice area {model['lattice_area']:.4f} m^2 differs "
+                                   f"from the geometry's {expected:.4f} m^2")
+        out = np.empty((mach.size, 4))
+        for i, m in enumerate(mach):
+            sel = np.isclose(cols["Mach"], m, rtol=0, atol=1e-9)
+            alpha = cols["AoA"][sel]
+            if alpha.size != len(self.alphas_deg):
+                raise om.AnalysisError(f"VSPAERO returned {alpha.size} of {len(self.alphas_deg)} "
+                                       f"angles of attack at Mach {m}")
+            cl, cdiw, cdo = cols["CLi"][sel], cols["CDiw"][sel], cols["CDo"][sel]
+            cla, cl0 = np.polyfit(np.radians(alpha), cl, 1)
+            k = np.polyfit(cl**2, cdiw, 1)[0]
+            # zero-lift CDo: VSPAERO's CDo grows ~ alpha^2; extrapolate to alpha = 0
+            cd0 = float(np.polyfit(alpha**2, cdo, 1)[1])
+            vals = np.array([cl0, cla, k, cd0])
+            if not (np.all(np.isfinite(vals)) and cla > 0 and k > 0):
+                raise om.AnalysisError(f"VSPAERO returned a non-physical polar at Mach {m}: "
+                                       f"CL0 = {cl0}, CL_alpha = {cla}, k = {k}")
+            out[i] = vals
+        return out
+
+    # ------------------------------------------------------------------ public interface
     def polar(self, geom: AeroGeometry, mach) -> VLMPolar:
-        from .avl import geometry_key, validate_geometry  # same validation and cache key
+        """Potential polar per Mach, all missing Mach numbers in one VSPAERO call (cached)."""
+        from .avl import validate_geometry
 
         m = check_subsonic_mach(mach)
         validate_geometry(geom)
-        key = geometry_key(geom, "vspaero", self.wake_iterations)
-        out = np.empty((m.size, 3))
-        built = False
-        for i, mi in enumerate(m):
-            if (key, float(mi)) not in self._cache:
-                if not built:
-                    self._build(geom)
-                    built = True
-                self._cache[(key, float(mi))] = self._sweep(geom, float(mi))
-            out[i] = self._cache[(key, float(mi))]
+        key = self._key(geom)
+        todo = np.array(sorted({float(v) for v in m if (key, float(v)) not in self._cache}))
+        info = {"backend": "vspaero", "mesh": self.mesh, "solve_time_s": 0.0}
+        if todo.size:
+            cols, model, _ = self._run(geom, todo)
+            rows = self._fit(cols, model, todo)
+            for mi, row in zip(todo, rows):
+                self._cache[(key, float(mi))] = row
+            while len(self._cache) > self._MAX_CACHE:
+                self._cache.popitem(last=False)
+            info.update(solve_time_s=model["solve_time_s"], lattice_area=model["lattice_area"],
+                        reynolds_cref=model["reynolds_cref"])
+        out = np.array([self._cache[(key, float(v))] for v in m])
+        info["cdo_wing_vspaero"] = out[:, 3].copy()  # VSPAERO's wing-only viscous CDo
         return VLMPolar(mach=m, cl0=out[:, 0], cl_alpha=out[:, 1], k_induced=out[:, 2],
-                        s_ref=geom.planform.area, info={"backend": "vspaero"})
+                        s_ref=geom.planform.area, info=info)
+
+    def run_columns(self, geom: AeroGeometry, mach, alphas_deg=None, beta_deg: float = 0.0) -> dict:
+        """Raw polar columns of one uncached VSPAERO call (checks: side force, moments)."""
+        m = check_subsonic_mach(mach)
+        saved = self.alphas_deg
+        try:
+            if alphas_deg is not None:
+                self.alphas_deg = tuple(float(v) for v in np.atleast_1d(alphas_deg))
+            cols, model, _ = self._run(geom, m)
+        finally:
+            self.alphas_deg = saved
+        cols["_model"] = model
+        return cols
+
+    @classmethod
+    def clear_cache(cls):
+        cls._cache.clear()
+
+
+def _set_cases(path: str, mach, alphas_deg) -> None:
+    """Put the exact Mach and alpha lists into a VSPAERO set-up file (OpenVSP writes an
+    evenly spaced sweep; VSPAERO 7.2's ``-fs`` appends to the file's lists instead of
+    replacing them)."""
+    with open(path) as f:
+        lines = f.read().splitlines()
+    found = set()
+    for i, ln in enumerate(lines):
+        key = ln.split("=")[0].strip()
+        if key in ("Mach", "AoA", "Beta") and "=" in ln:
+            vals = {"Mach": mach, "AoA": alphas_deg, "Beta": [0.0]}[key]
+            lines[i] = f"{key} = " + ", ".join(f"{float(v):.12g}" for v in vals)
+            found.add(key)
+    if found != {"Mach", "AoA", "Beta"}:
+        raise om.AnalysisError(f"VSPAERO set-up file {path} lacks the lines "
+                               f"{sorted({'Mach', 'AoA', 'Beta'} - found)}")
+    with open(path, "w") as f:
+        f.write("\n".join(lines) + "\n")
+
+
+def _lattice_area(path: str) -> float:
+    """Projected (x-y) area of all faces of a VSPAERO ``.vspgeom`` file [m^2]."""
+    with open(path) as f:
+        lines = f.read().splitlines()
+    n_nodes, n_faces = (int(v) for v in lines[2].split()[:2])
+    xy = np.array([[float(v) for v in ln.split()[:2]] for ln in lines[3:3 + n_nodes]])
+    start = 3 + n_nodes
+    if int(lines[start].split()[0]) != n_faces:
+        raise om.AnalysisError(f"unexpected .vspgeom layout in {path}")
+    area = 0.0
+    for ln in lines[start + 1:start + 1 + n_faces]:
+        v = [int(t) for t in ln.split()]
+        p = xy[np.asarray(v[1:1 + v[0]]) - 1]
+        area += 0.5 * abs(np.dot(p[:, 0], np.roll(p[:, 1], -1)) - np.dot(p[:, 1], np.roll(p[:, 0], -1)))
+    return float(area)
