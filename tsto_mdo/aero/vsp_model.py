@@ -1,27 +1,32 @@
-"""The OpenVSP model VSPAERO solves: the reference wing, flat, through the centreline.
+"""The OpenVSP model VSPAERO solves: the AVL back end's vehicle as one seamless lattice.
 
-- Wing: the case's panels from the centreline to the tip (one OpenVSP WING, one XSec
-  segment per panel, mirrored about the XZ plane), flat (no camber, twist, dihedral),
-  with each panel's thickness ratio on both of its sections (the tip too). VSPAERO
-  solves the camber surface; the thickness enters only its viscous C_Do.
-- Fuselage: carried by the wing's carry-through part (slender-body theory: the gross
-  wing's lift equals the wing-body's, K_W(B) + K_B(W) ~ (1 + r/s)^2 ... ~ S/S_e; AVL's
-  exposed wing + body plate is within 1.2 % of its gross wing, tests of avl.py). Not
-  the AVL vehicle, because VSPAERO 7.2.2 cannot join an exposed wing to a body
-  (measured, baseline, M 0.3, C_L_alpha per rad; AVL wing + plate 3.223, gross wing
-  3.187):
-    - plate and exposed wing as two coplanar surfaces: VSPAERO merges their coincident
-      trailing-edge nodes, traces "periodic" wake sheets and crashes (exit -11) or gives
-      2.79; with a spanwise gap of 0.1 / 1 / 5 % of the body half-width: 4.79 / 2.63 /
-      2.26 (no converged value);
-    - a thick FUSELAGE (panel method, the project's sections, flat base) with the
-      exposed thin wing: 1.46 (the wing root is not sealed to the body: no carry-over);
-    - one continuous surface plate + exposed wing with a transition strip of 5 / 10 /
-      20 % of the half-width: 3.35 / 3.21 / 3.00 (depends on the strip).
-  The gross wing has no junction: 3.183 at the default mesh, 0.1 % from AVL's.
+AVL's model (avl.py): the exposed wing from the body side y = D/2 plus a flat fuselage
+plate, as wide as the body at each station, from the nose to the base. Here the same
+planform is cut differently, so that VSPAERO sees one continuous lattice:
+
+- Wing: the case's panels from the centreline to the tip (one OpenVSP WING, mirrored
+  about the XZ plane), flat, with a section break at the body side y = D/2; inside the
+  body it is the plate's part behind the wing leading edge (the carry-through).
+- Nose plate: the plate ahead of the wing leading edge, y in [0, D/2]: leading edge on
+  the body's nose outline r(x) = sqrt(A(x)/pi) (the project's area distribution: the
+  case's nose length, then the full section), trailing edge on the wing's leading edge.
+  Its spanwise nodes are the wing's inner nodes (one plate section per wing strip), so
+  VSPAERO merges the seam: the plate sheds no wake of its own and the only trailing edge
+  is the wing's, tip to tip (one vortex sheet).
+- The one difference from AVL's planform: the wing's trailing edge runs straight to the
+  centreline, where AVL's plate ends flush with the base (baseline: 0.35 m^2 more, 0.6 %
+  of the lattice, behind the base inside the body's side line).
 - Vertical tail: in the symmetry plane, no load at zero sideslip: left out (as AVL).
-- Placement: the theoretical root trailing edge ``wing_te_offset_m`` ahead of the base
-  (moment reference only).
+- Placement: the theoretical root trailing edge ``wing_te_offset_m`` ahead of the base.
+- Thickness: each wing panel's t/c on both of its sections (the tip one too). VSPAERO
+  solves the camber surface; t/c enters only its viscous C_Do.
+
+Why not AVL's cut (measured, baseline, M 0.3, C_L_alpha per rad; AVL 3.223): VSPAERO
+7.2.2 merges coincident trailing-edge nodes, so a plate edge along the exposed wing's
+root makes a trailing-edge T-junction: wake sheets traced as "periodic", then a crash
+(exit -11) or 2.79; spanwise gaps of 0.1 / 1 / 5 % of D/2 give 4.79 / 2.63 / 2.26. A
+thick FUSELAGE (panel method) with the exposed thin wing gives 1.46 (the root is not
+sealed to the body). The seamless cut gives 3.217.
 
 :func:`build_model` returns the expected projected area so the caller can check the
 lattice VSPAERO builds against the geometry.
@@ -35,20 +40,27 @@ import numpy as np
 from .avl import validate_geometry
 from .geometry import AeroGeometry
 
+NOSE_THICKNESS_TO_CHORD = 0.01  # the plate is a camber surface; t/c only for VSPAERO's CDo
+
 
 @dataclass(frozen=True)
 class VSPMesh:
-    """VSPAERO lattice per half wing (panels): ``wing_spanwise`` panels from the
-    centreline to the tip, shared among the case's panels in proportion to their width
-    (at least 1 each), uniformly spaced; ``wing_chordwise`` uniformly spaced panels along
-    the chord (OpenVSP Tess_W = 2 n + 1 points round the section). The defaults come from
-    the convergence study recorded in :mod:`tsto_mdo.aero.vspaero`.
+    """VSPAERO lattice per half vehicle (panels).
+
+    ``wing_spanwise``: panels from the centreline to the tip, uniformly spaced; those
+    inside the body (y < D/2, at least 2) are also the nose plate's strips, one plate
+    section per strip on the nose outline; the rest are shared among the case's panels in
+    proportion to their width (at least 1 each). ``wing_chordwise`` / ``nose_chordwise``:
+    uniformly spaced chordwise panels of the wing / the nose plate (OpenVSP Tess_W =
+    2 n + 1 points round the section). Defaults: the convergence study in
+    :mod:`tsto_mdo.aero.vspaero`.
     """
     wing_spanwise: int = 24
     wing_chordwise: int = 12
+    nose_chordwise: int = 8
 
     def __post_init__(self):
-        for name in ("wing_spanwise", "wing_chordwise"):
+        for name in ("wing_spanwise", "wing_chordwise", "nose_chordwise"):
             v = getattr(self, name)
             if not (isinstance(v, (int, np.integer)) and 2 <= v <= 200):
                 raise ValueError(f"VSPAERO mesh {name} = {v!r}: must be an integer in [2, 200]")
@@ -96,19 +108,69 @@ def _add_flat_wing(vsp, name, y, x_le, chord, tc, nspan, nchord):
     return wid
 
 
+def nose_outline(geom: AeroGeometry, y):
+    """x of the body's nose outline at half-width(s) ``y`` (r(x) = sqrt(A(x)/pi))."""
+    b = geom.body
+    r = np.sqrt(np.maximum(np.asarray(b.area, float), 0.0) / np.pi)
+    r_side = 0.5 * b.diameter
+    full = r >= r_side * (1 - 1e-9)
+    i_full = int(np.argmax(full)) if np.any(full) else r.size - 1
+    return np.interp(y, np.maximum.accumulate(r[: i_full + 1]), np.asarray(b.x, float)[: i_full + 1])
+
+
 def build_model(vsp, geom: AeroGeometry, mesh: VSPMesh = VSPMesh(), wing_te_offset_m: float = 0.0) -> dict:
     """Build the VSPAERO vehicle in a cleared OpenVSP model (see the module docstring).
 
-    Returns ``{"wing": geom id, "area": projected lattice area, both halves [m^2],
-    "span": [m], "x_root_le": theoretical root leading-edge x [m]}``.
+    Returns ``{"wing", "nose": geom ids, "area": projected lattice area, both halves
+    [m^2], "wing_area", "nose_area", "span" [m], "x_root_le": theoretical root LE x [m],
+    "strips": spanwise strips per half, "panels": lattice panels, both halves}``.
     """
     validate_geometry(geom)
     pf = geom.planform
     x0 = geom.body.length - wing_te_offset_m - pf.root_chord  # theoretical root LE
     y, x, c = (np.asarray(v, float) for v in (pf.y_stations, pf.x_le_stations, pf.chord_stations))
     tc = np.atleast_1d(np.asarray(geom.thickness_to_chord, float))
+    r_side = 0.5 * geom.body.diameter
+    # section break at the body side (unless a panel boundary is already there)
+    near = np.isclose(y, r_side, rtol=0, atol=1e-6 * y[-1])
+    if np.any(near):
+        k = int(np.argmax(near))
+        wy, wx, wc, wtc = y.copy(), x.copy(), c.copy(), tc.copy()
+        wy[k] = r_side
+    else:
+        k = int(np.searchsorted(y, r_side))
+        wy = np.insert(y, k, r_side)
+        wx = np.insert(x, k, np.interp(r_side, y, x))
+        wc = np.insert(c, k, np.interp(r_side, y, c))
+        wtc = np.insert(tc, k - 1, tc[k - 1])  # the split panel keeps its t/c on both parts
+    n_in = max(2, int(round(mesh.wing_spanwise * r_side / y[-1])))
+    if n_in >= mesh.wing_spanwise:
+        raise ValueError(f"VSPAERO mesh wing_spanwise = {mesh.wing_spanwise} leaves no strip "
+                         f"outside the body (needs > {n_in})")
+    # inner segments (stations inside the body): strips in proportion, n_in in all
+    inner = _split(n_in, np.diff(wy[: k + 1]))
+    inner[-1] += n_in - inner.sum()
+    if np.any(inner < 1):
+        raise ValueError(f"VSPAERO mesh wing_spanwise = {mesh.wing_spanwise}: too few strips "
+                         f"for the {k} panel(s) inside the body")
+    outer = _split(mesh.wing_spanwise - n_in, np.diff(wy[k:]))
     vsp.ClearVSPModel()
-    wing = _add_flat_wing(vsp, "wing", y, x0 + x, c, tc, _split(mesh.wing_spanwise, np.diff(y)),
+    wing = _add_flat_wing(vsp, "wing", wy, x0 + wx, wc, wtc, np.concatenate([inner, outer]),
                           mesh.wing_chordwise)
+    # nose plate: one section per wing strip inside the body, so the seam nodes coincide
+    yb = np.concatenate([np.linspace(wy[i], wy[i + 1], inner[i] + 1)[:-1] for i in range(k)]
+                        + [[r_side]])
+    xb = nose_outline(geom, yb)
+    te = x0 + np.interp(yb, wy, wx)  # the wing's leading edge
+    cb = te - xb
+    if np.any(cb <= 0):
+        raise ValueError("the wing leading edge lies ahead of the body's nose outline inside the "
+                         "body: no nose plate (wing too far forward for the VSPAERO model)")
+    nose = _add_flat_wing(vsp, "nose_plate", yb, xb, cb, np.full(yb.size - 1, NOSE_THICKNESS_TO_CHORD),
+                          np.ones(yb.size - 1, int), mesh.nose_chordwise)
     vsp.Update()
-    return {"wing": wing, "area": float(pf.area), "span": 2.0 * float(y[-1]), "x_root_le": float(x0)}
+    nose_area = float(np.sum(np.diff(yb) * (cb[:-1] + cb[1:])))
+    return {"wing": wing, "nose": nose, "wing_area": float(pf.area), "nose_area": nose_area,
+            "area": float(pf.area) + nose_area, "span": 2.0 * float(y[-1]), "x_root_le": float(x0),
+            "strips": int(mesh.wing_spanwise),
+            "panels": 2 * (int(mesh.wing_spanwise) * mesh.wing_chordwise + (yb.size - 1) * mesh.nose_chordwise)}

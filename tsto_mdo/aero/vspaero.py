@@ -87,7 +87,7 @@ def _import_openvsp():
     try:
         import openvsp as vsp  # noqa: PLC0415
     except ImportError as exc:
-        missing = getattr(exc, "name", None) or str(exc)
+        missing = (getattr(exc, "name", None) or str(exc)).split(".")[0]  # the package
         raise VSPAeroUnavailable(f"cannot import OpenVSP (missing module {missing!r}): "
                                  + INSTALL_HINT) from exc
     except OSError as exc:  # a shared library of the OpenVSP build is missing
@@ -141,6 +141,7 @@ class VSPAeroBackend:
 
     Options (plain keywords, hashable, as the case gives them):
     ``wing_spanwise``, ``wing_chordwise``: panels per half-wing (centreline to tip);
+    ``nose_chordwise``: chordwise panels of the nose plate ahead of the wing;
     ``wake_iterations``: VSPAERO wake-relaxation iterations (``WakeIters``);
     ``wake_nodes``: nodes per trailing wake line (``NumWakeNodes``);
     ``wing_te_offset_m``: wing root trailing edge ahead of the fuselage base;
@@ -152,6 +153,7 @@ class VSPAeroBackend:
     _MAX_CACHE = 4096
 
     def __init__(self, wing_spanwise: int | None = None, wing_chordwise: int | None = None,
+                 nose_chordwise: int | None = None,
                  wake_iterations: int = 1, wake_nodes: int = 8, wing_te_offset_m: float = 0.0,
                  alphas_deg=DEFAULT_ALPHAS_DEG, threads: int = 1,
                  timeout_s: float = DEFAULT_TIMEOUT_S, log_dir: str | None = None):
@@ -160,7 +162,8 @@ class VSPAeroBackend:
         d = VSPMesh()
         self.mesh = VSPMesh(
             wing_spanwise=d.wing_spanwise if wing_spanwise is None else wing_spanwise,
-            wing_chordwise=d.wing_chordwise if wing_chordwise is None else wing_chordwise)
+            wing_chordwise=d.wing_chordwise if wing_chordwise is None else wing_chordwise,
+            nose_chordwise=d.nose_chordwise if nose_chordwise is None else nose_chordwise)
         for name, v, lo, hi in (("wake_iterations", wake_iterations, 1, 50),
                                 ("wake_nodes", wake_nodes, 2, 128), ("threads", threads, 1, 64)):
             if not (isinstance(v, (int, np.integer)) and lo <= v <= hi):

@@ -1,0 +1,286 @@
+"""VSPAERO back end (tsto_mdo.aero.vspaero, vsp_model): runs VSPAERO when OpenVSP is
+importable, skips cleanly when it is not (CI). The reference is the AVL back end on the
+same vehicle (exposed wing + fuselage plate)."""
+import importlib.util
+import os
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+import numpy as np
+import openmdao.api as om
+import pytest
+
+from tsto_mdo.aero.avl import AVLBackend, AVLMesh, build_input_dict
+from tsto_mdo.aero.backend import get_backend
+from tsto_mdo.aero.geometry import aero_geometry_from_case
+from tsto_mdo.aero.vspaero import INSTALL_HINT, VSPAeroUnavailable
+from tsto_mdo.case import load_case
+from tsto_mdo.physics.geometry import body_shape
+
+ROOT = Path(__file__).resolve().parents[1]
+CASES = ROOT / "cases"
+# Baseline fuselage (Table 4.1): 2.4 m diameter, 15.6 m long, nose 1.4 D (Eq. 2.16)
+BODY = body_shape(15.6, 1.4 * 2.4, np.pi * 1.2**2, np.pi * 2.4)
+HAVE_OPENVSP = importlib.util.find_spec("openvsp") is not None
+needs_openvsp = pytest.mark.skipif(not HAVE_OPENVSP, reason="OpenVSP (openvsp) not installed")
+COARSE = {"wing_spanwise": 12, "wing_chordwise": 6, "nose_chordwise": 4}  # cheap, for plumbing
+
+
+def case_geometry(name):
+    return aero_geometry_from_case(load_case(CASES / f"{name}.toml"), BODY)
+
+
+@pytest.fixture(scope="module")
+def baseline():
+    return case_geometry("baseline")
+
+
+@pytest.fixture()
+def fresh_cache():
+    from tsto_mdo.aero.vspaero import VSPAeroBackend
+    VSPAeroBackend.clear_cache()
+    yield
+    VSPAeroBackend.clear_cache()
+
+
+# ------------------------------------------------------------------ without OpenVSP
+def test_install_hint_is_complete():
+    for needed in ("openvsp.org", "openvsp_config", "utilities", "degen_geom", "python/openvsp",
+                   "six", "libxml2", "libcminpack1", "--no-deps", 'backend = "avl"'):
+        assert needed in INSTALL_HINT, needed
+
+
+@pytest.mark.skipif(HAVE_OPENVSP, reason="OpenVSP is installed: the unavailable path cannot run")
+def test_unavailable_is_a_clear_error():
+    with pytest.raises(VSPAeroUnavailable, match="openvsp.org"):
+        get_backend("vspaero")
+
+
+# ------------------------------------------------------------------ geometry
+@needs_openvsp
+def test_model_is_avls_vehicle_and_keeps_every_sections_thickness(baseline):
+    import openvsp as vsp
+
+    from tsto_mdo.aero.vsp_model import VSPMesh, build_model
+    from tsto_mdo.aero.vspaero import _API_LOCK
+    with _API_LOCK:
+        m = build_model(vsp, baseline, VSPMesh())
+        surf = vsp.GetXSecSurf(m["wing"], 0)
+        tc = [vsp.GetParmVal(vsp.GetXSecParm(vsp.GetXSec(surf, k), "ThickChord"))
+              for k in range(vsp.GetNumXSec(surf))]
+        span = vsp.GetParmVal(m["wing"], "TotalSpan", "WingGeom")
+        vsp.ClearVSPModel()
+    assert np.allclose(tc, 0.08, atol=1e-9)  # the case's t/c, the tip section included
+    assert span == pytest.approx(11.35, rel=1e-9)
+    assert m["wing_area"] == pytest.approx(40.68975, rel=1e-9)
+    # the same planform as AVL's exposed wing + body plate (its nose outline through the
+    # same 5 stations: one per wing strip inside the body), except that the wing trailing
+    # edge runs straight to the centreline where AVL's plate ends at the base
+    _, avl = build_input_dict(baseline, AVLMesh(body_sections=5))
+    pf = baseline.planform
+    r = 0.5 * baseline.body.diameter
+    overhang = (np.interp(r, pf.y_stations, pf.x_le_stations) + np.interp(r, pf.y_stations, pf.chord_stations)
+                - pf.root_chord)  # wing TE behind the base at the body side
+    assert overhang == pytest.approx(0.2968, abs=1e-3)
+    assert m["area"] == pytest.approx(2 * avl["area"] + r * overhang, rel=1e-9)
+
+
+@needs_openvsp
+def test_symmetric_vehicle_has_no_side_force_and_lattice_matches(baseline, tmp_path, monkeypatch, capfd):
+    from tsto_mdo.aero.vspaero import VSPAeroBackend
+    monkeypatch.chdir(tmp_path)
+    cols = VSPAeroBackend().run_columns(baseline, [0.3], alphas_deg=[5.0])
+    for name in ("CStot", "CSiw", "CMxtot", "CMztot"):  # side force, roll and yaw moments
+        assert abs(cols[name][0]) < 1e-4, (name, cols[name])
+    assert cols["CLi"][0] > 0.25  # and it does lift
+    model = cols["_model"]
+    assert model["lattice_area"] == pytest.approx(model["area"], rel=1e-6)
+    # nothing in the working directory, nothing printed
+    assert os.listdir(tmp_path) == []
+    out, err = capfd.readouterr()
+    assert out == "" and err == ""
+
+
+# ------------------------------------------------------------------ against AVL
+@needs_openvsp
+def test_lift_slope_and_induced_drag_against_avl(baseline):
+    mach = [0.3, 0.6]
+    v = get_backend("vspaero").polar(baseline, mach)
+    a = AVLBackend().polar(baseline, mach)
+    assert v.info["backend"] == "vspaero"
+    # C_L_alpha: within 3 % of AVL on the same vehicle (measured 0.03 % at M 0.3)
+    assert np.allclose(v.cl_alpha, a.cl_alpha, rtol=0.03)
+    assert np.all(np.abs(v.cl0) < 2e-3)  # flat, uncambered: a line through the origin
+    assert v.cl_alpha[1] > v.cl_alpha[0] * 1.05  # compressibility raises the slope
+    # k from VSPAERO's wake (Trefftz) drag: a span efficiency below 1 (the surface CDi
+    # gave impossible e > 1 on coarse meshes); measured 12 % above AVL's k (e 0.88 vs
+    # 0.99), the difference the README reports
+    e = 1.0 / (np.pi * baseline.planform.aspect_ratio * v.k_induced)
+    assert np.all((e > 0.8) & (e < 1.0))
+    assert np.allclose(v.k_induced, a.k_induced, rtol=0.15)
+
+
+@pytest.mark.slow
+@needs_openvsp
+def test_default_mesh_is_converged(baseline, fresh_cache):
+    from tsto_mdo.aero.vspaero import VSPAeroBackend
+    default = VSPAeroBackend().polar(baseline, [0.3])
+    for fine in ({"wing_spanwise": 48}, {"wing_chordwise": 24}, {"nose_chordwise": 16}):
+        f = VSPAeroBackend(**fine).polar(baseline, [0.3])
+        assert default.cl_alpha[0] == pytest.approx(f.cl_alpha[0], rel=0.01), fine
+        assert default.k_induced[0] == pytest.approx(f.k_induced[0], rel=0.01), fine
+
+
+# ------------------------------------------------------------------ one call, isolation
+@needs_openvsp
+def test_one_solver_call_per_table_and_a_shared_cache(baseline, fresh_cache, monkeypatch):
+    import tsto_mdo.aero.vspaero as va
+    calls = []
+    real = subprocess.run
+
+    def counting(cmd, *args, **kw):
+        calls.append(cmd)
+        return real(cmd, *args, **kw)
+
+    monkeypatch.setattr(va.subprocess, "run", counting)
+    p = va.VSPAeroBackend(**COARSE).polar(baseline, [0.2, 0.5, 0.8])
+    assert len(calls) == 1 and p.mach.size == 3
+    assert np.all(np.diff(p.cl_alpha) > 0)
+    # a new instance with the same options reuses the polars (the table builder makes one
+    # per table); other options or another thickness are another vehicle
+    q = va.VSPAeroBackend(**COARSE).polar(baseline, [0.5, 0.2])
+    assert len(calls) == 1 and q.cl_alpha[0] == p.cl_alpha[1]
+    va.VSPAeroBackend(**{**COARSE, "wing_chordwise": 8}).polar(baseline, [0.5])
+    assert len(calls) == 2
+
+
+@needs_openvsp
+def test_concurrent_threads_give_identical_results(baseline, fresh_cache):
+    from tsto_mdo.aero.vspaero import VSPAeroBackend
+    ref = VSPAeroBackend(**COARSE).polar(baseline, [0.3, 0.7])
+    VSPAeroBackend.clear_cache()
+    out, errors = [None, None], []
+
+    def run(i):
+        try:
+            out[i] = VSPAeroBackend(**COARSE).run_columns(baseline, [0.3, 0.7])
+        except Exception as exc:  # noqa: BLE001 - reported below
+            errors.append(exc)
+
+    threads = [threading.Thread(target=run, args=(i,)) for i in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=300)
+    assert not errors
+    for name in ("CLi", "CDiw", "Mach", "AoA"):
+        assert np.array_equal(out[0][name], out[1][name]), name
+    sel = out[0]["Mach"] == 0.3
+    assert out[0]["CLi"][sel][-1] / np.radians(4.0) == pytest.approx(ref.cl_alpha[0], rel=2e-3)
+
+
+_CHILD = """
+import json, sys, numpy as np
+sys.path.insert(0, {root!r})
+from tsto_mdo.aero.vspaero import VSPAeroBackend
+from tsto_mdo.aero.geometry import aero_geometry_from_case
+from tsto_mdo.case import load_case
+from tsto_mdo.physics.geometry import body_shape
+body = body_shape(15.6, 1.4 * 2.4, np.pi * 1.2**2, np.pi * 2.4)
+g = aero_geometry_from_case(load_case({case!r}), body)
+p = VSPAeroBackend(**{opts!r}).polar(g, [0.3, 0.7])
+print(json.dumps([list(p.cl_alpha), list(p.k_induced)]))
+"""
+
+
+@needs_openvsp
+def test_two_concurrent_processes_in_one_directory_agree(tmp_path):
+    import json
+    code = _CHILD.format(root=str(ROOT), case=str(CASES / "baseline.toml"), opts=COARSE)
+    procs = [subprocess.Popen([sys.executable, "-c", code], cwd=tmp_path, stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    res = []
+    for p in procs:
+        out, err = p.communicate(timeout=300)
+        assert p.returncode == 0, err[-2000:]
+        res.append(json.loads(out.strip().splitlines()[-1]))
+    assert res[0] == res[1]
+    assert os.listdir(tmp_path) == []  # no solver files in the shared working directory
+
+
+# ------------------------------------------------------------------ failures are clear
+@needs_openvsp
+def test_solver_timeout_is_an_analysis_error(baseline, fresh_cache):
+    from tsto_mdo.aero.vspaero import VSPAeroBackend
+    with pytest.raises(om.AnalysisError, match="did not finish within"):
+        VSPAeroBackend(timeout_s=0.01).polar(baseline, [0.3])
+
+
+@needs_openvsp
+def test_bad_options_name_the_key():
+    from tsto_mdo.aero.vspaero import VSPAeroBackend
+    with pytest.raises(ValueError, match="wing_spanwise"):
+        VSPAeroBackend(wing_spanwise=1)
+    with pytest.raises(ValueError, match="wake_iterations"):
+        VSPAeroBackend(wake_iterations=0)
+    with pytest.raises(ValueError, match="alphas_deg"):
+        VSPAeroBackend(alphas_deg=(2.0,))
+    with pytest.raises(TypeError):
+        VSPAeroBackend(friction="vspaero")  # not an option of this back end
+
+
+def _fake_install(tmp_path, drop):
+    """A copy of the installed openvsp package (files symlinked) without ``drop``."""
+    import openvsp
+    src = Path(openvsp.__file__).parent
+    dst = tmp_path / "site" / "openvsp"
+    dst.mkdir(parents=True)
+    for f in src.iterdir():
+        if f.name not in (drop, "__pycache__"):
+            (dst / f.name).symlink_to(f)
+    return tmp_path / "site"
+
+
+_CHECK = """
+import sys
+sys.path.insert(0, {site!r}); sys.path.insert(1, {root!r})
+{block}
+from tsto_mdo.aero.vspaero import VSPAeroUnavailable, check_install
+try:
+    print("OK", check_install())
+except VSPAeroUnavailable as exc:
+    print("UNAVAILABLE", exc)
+"""
+
+
+def _check_in_child(tmp_path, drop=None, block=""):
+    site = _fake_install(tmp_path, drop) if drop else tmp_path
+    code = _CHECK.format(site=str(site), root=str(ROOT), block=block)
+    p = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
+                       text=True, timeout=120)  # a hang fails here, it does not block
+    assert p.returncode == 0, p.stderr[-2000:]
+    return p.stdout.strip().splitlines()[-1]
+
+
+@needs_openvsp
+def test_missing_solver_is_a_clear_error(tmp_path, monkeypatch):
+    monkeypatch.setenv("PATH", "/usr/bin:/bin")  # no other vspaero on the PATH
+    line = _check_in_child(tmp_path, drop="vspaero")
+    assert line.startswith("UNAVAILABLE") and "'vspaero' was not found" in line
+    assert "openvsp.org" in line
+
+
+@needs_openvsp
+def test_missing_viewer_does_not_hang(tmp_path):
+    # OpenVSP itself would wait forever without vspviewer; this back end does not need it
+    line = _check_in_child(tmp_path, drop="vspviewer")
+    assert line.startswith("OK") and line.endswith("vspaero")
+
+
+@needs_openvsp
+@pytest.mark.parametrize("module", ["six", "degen_geom", "utilities"])
+def test_missing_helper_package_is_a_clear_error(tmp_path, module):
+    line = _check_in_child(tmp_path, block=f"sys.modules[{module!r}] = None")
+    assert line.startswith("UNAVAILABLE") and f"'{module}'" in line and "pip install" in line
