@@ -231,10 +231,13 @@ def test_lattice_counts_are_checked(baseline, monkeypatch):
 
 
 def test_vspaero_unavailable_is_a_clear_error():
-    with pytest.raises(VSPAeroUnavailable, match="openvsp.org"):
-        get_backend("vspaero")
     with pytest.raises(ValueError, match="'avl', 'vspaero'"):
         get_backend("xfoil")
+    import importlib.util
+    if importlib.util.find_spec("openvsp") is not None:
+        pytest.skip("OpenVSP is installed (tests/test_vspaero.py runs it)")
+    with pytest.raises(VSPAeroUnavailable, match="openvsp.org"):
+        get_backend("vspaero")
 
 
 # ------------------------------------------------------------------ polars

@@ -174,3 +174,71 @@ def build_model(vsp, geom: AeroGeometry, mesh: VSPMesh = VSPMesh(), wing_te_offs
             "area": float(pf.area) + nose_area, "span": 2.0 * float(y[-1]), "x_root_le": float(x0),
             "strips": int(mesh.wing_spanwise),
             "panels": 2 * (int(mesh.wing_spanwise) * mesh.wing_chordwise + (yb.size - 1) * mesh.nose_chordwise)}
+
+
+def build_friction_model(vsp, geom: AeroGeometry, wing_te_offset_m: float = 0.0) -> dict:
+    """The whole vehicle's wetted surfaces for VSPAERO's viscous zero-lift drag (``CDo``):
+    the project's fuselage as a thick OpenVSP FUSELAGE (point nose, the area distribution's
+    circular sections to the nose length, the full section to a flat base), the exposed
+    wing from the body side (thin, each panel's t/c) and the vertical tail on the body top
+    at the base (thin, its t/c). Only for ``CDo`` at alpha = 0: its lift is not used (the
+    thin exposed wing is not sealed to the thick body, see the module docstring).
+    """
+    from ..physics.friction import exposed_wing
+
+    validate_geometry(geom)
+    pf = geom.planform
+    b = geom.body
+    x0 = b.length - wing_te_offset_m - pf.root_chord
+    vsp.ClearVSPModel()
+    body = _add_body(vsp, geom)
+    ex = exposed_wing(geom.root_chords, geom.tip_chords, geom.spans, geom.le_sweeps, 0.5 * b.diameter)
+    tc = np.atleast_1d(np.asarray(geom.thickness_to_chord, float))[ex.panel_index]
+    wing = _add_flat_wing(vsp, "exposed_wing", ex.y, x0 + ex.x_le, ex.chord, tc,
+                          np.full(ex.y.size - 1, 6), 8)
+    xt = b.length - geom.vt_root_chord
+    tail = _add_flat_wing(vsp, "vertical_tail", np.array([0.0, geom.vt_span]),
+                          np.array([xt, xt + geom.vt_span * np.tan(geom.vt_le_sweep)]),
+                          np.array([geom.vt_root_chord, geom.vt_tip_chord]),
+                          np.array([geom.vt_thickness_to_chord]), np.array([4]), 6)
+    vsp.SetParmVal(tail, "Y_Rel_Location", "XForm", 0.0)
+    vsp.SetParmVal(tail, "Z_Rel_Location", "XForm", 0.5 * b.diameter)
+    vsp.SetParmVal(tail, "X_Rel_Rotation", "XForm", 90.0)  # span along +z
+    vsp.SetParmVal(tail, "Sym_Planar_Flag", "Sym", 0.0)  # one fin, in the symmetry plane
+    thick, thin = vsp.SET_FIRST_USER, vsp.SET_FIRST_USER + 1
+    vsp.SetSetFlag(body, thick, True)
+    for g in (wing, tail):
+        vsp.SetSetFlag(g, thin, True)
+    vsp.Update()
+    return {"body": body, "wing": wing, "tail": tail, "thick_set": thick, "thin_set": thin,
+            "x_root_le": float(x0), "area": None}
+
+
+def _add_body(vsp, geom: AeroGeometry, n_nose: int = 8, tess_u: int = 33, tess_w: int = 17) -> str:
+    """The fuselage as an OpenVSP FUSELAGE with circular sections of the project's area
+    distribution and a flat base cap of the full diameter at x = L."""
+    b = geom.body
+    d = 2.0 * np.sqrt(np.maximum(np.asarray(b.area, float), 0.0) / np.pi)
+    xs = np.concatenate([np.linspace(0.0, b.nose_length, n_nose + 1), [b.length]])
+    ds = np.interp(xs, np.asarray(b.x, float), d)
+    ds[-1] = b.diameter  # flat base: the full section to the end
+    fid = vsp.AddGeom("FUSELAGE", "")
+    vsp.SetGeomName(fid, "fuselage")
+    vsp.SetParmVal(fid, "Length", "Design", float(b.length))
+    surf = vsp.GetXSecSurf(fid, 0)
+    while vsp.GetNumXSec(surf) < xs.size:
+        vsp.InsertXSec(fid, vsp.GetNumXSec(surf) - 2, vsp.XS_CIRCLE)
+    vsp.Update()
+    for k in range(xs.size):
+        vsp.ChangeXSecShape(surf, k, vsp.XS_POINT if k == 0 else vsp.XS_CIRCLE)
+    vsp.Update()
+    for k in range(xs.size):
+        xsec = vsp.GetXSec(surf, k)
+        vsp.SetParmVal(vsp.GetXSecParm(xsec, "XLocPercent"), float(xs[k] / b.length))
+        if k:
+            vsp.SetParmVal(vsp.GetXSecParm(xsec, "Circle_Diameter"), float(ds[k]))
+    vsp.SetParmVal(fid, "CapUMaxOption", "EndCap", float(vsp.FLAT_END_CAP))
+    vsp.SetParmVal(fid, "Tess_U", "Shape", float(tess_u))
+    vsp.SetParmVal(fid, "Tess_W", "Shape", float(tess_w))
+    vsp.Update()
+    return fid

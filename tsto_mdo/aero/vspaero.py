@@ -1,7 +1,8 @@
 """OpenVSP / VSPAERO as the vortex-lattice back end (the thesis's own tool, section 2.4.1).
 
-Vehicle (:mod:`tsto_mdo.aero.vsp_model`): the case's reference wing, flat, through the
-centreline (why not AVL's exposed wing + body plate: measured there).
+Vehicle (:mod:`tsto_mdo.aero.vsp_model`): AVL's vehicle, the exposed wing plus a flat
+fuselage plate as wide as the project's body, built as one seamless lattice (the wing
+through the body and a nose plate ahead of it), no overlapping sheets.
 
 One solver call per table: OpenVSP's API builds the model and writes the VSPAERO input
 files (``VSPAEROComputeGeometry``, then ``VSPAEROSweep`` with ``StopBeforeRun``) into a
@@ -10,7 +11,8 @@ private temporary directory; the exact Mach and alpha lists go into the set-up f
 of attack of the call, its output captured (kept only when ``log_dir`` is given), under
 a timeout. Nothing is written to the current directory and two runs (threads or
 processes) never share files; the OpenVSP model is one per process, so building it is
-serialised by a lock (the solver runs outside the lock).
+serialised by a lock (the solver runs outside the lock). Polars are cached per class
+(geometry, options, Mach), so a new instance with the same options reuses them.
 
 Why the solver is run directly rather than through ``ExecAnalysis``: OpenVSP only sets
 its solver path when ``vspaero``, ``vsploads`` and ``vspviewer`` sit together; without
@@ -18,30 +20,40 @@ the viewer (a headless install) ``ExecAnalysis`` prints "execv error" and waits 
 Here the ``vspaero`` executable is looked up next to the ``openvsp`` module (or on the
 ``PATH``); a missing one, or a missing OpenVSP helper package, is a clear
 :class:`VSPAeroUnavailable` at construction (:func:`check_install` for load-time checks);
-the viewer is not needed.
+the viewer is not needed. VSPAERO 7.2's ``-fs`` option appends to the set-up file's
+Mach/alpha lists instead of replacing them, hence the edit of the file.
 
 Per Mach: C_L0 and C_L_alpha from a straight line through the inviscid surface lift
-``CLi`` over the angles of attack, and k from the wake-induced drag ``CDiw`` against
-``CLi^2`` (C_Di = k C_L^2). VSPAERO applies its own (Karman-Tsien) compressibility
-correction. The surface-integrated ``CDi`` is not used: it is not mesh-converged.
+``CLi`` at the angles ``alphas_deg`` (the lattice is flat, so C_L(0) = 0: by default one
+angle, 4 deg, and lines through the origin), and k from VSPAERO's wake-induced drag
+``CDiw`` against ``CLi^2`` (C_Di = k C_L^2).
+VSPAERO applies its own (Karman-Tsien) compressibility correction. The surface
+``CDi`` is not used: it rises with the spanwise mesh (bare wing 6 / 12 / 24 / 48 strips:
+k 0.094 / 0.097 / 0.101 / 0.105).
 
-Mesh convergence, baseline reference wing, M 0.3, alpha 2 and 4 deg, fixed wake (panels
-per half wing, spanwise x chordwise: C_L_alpha [1/rad], k from CDiw, k from surface CDi,
-time for one Mach on a shared 2-core machine):
-    6 x 12: 3.3055, 0.1031, 0.0937, 0.4 s;   12 x 12: 3.2059, 0.1112, 0.0971, 1.2 s;
-   24 x 12: 3.1830, 0.1132, 0.1010, 4.2 s;   48 x 12: 3.1950, 0.1136, 0.1054, 11.7 s;
-   24 x 6:  3.2193, 0.1131, 0.0982, 1.9 s;   24 x 24: 3.1787, 0.1129, 0.1050, 10.0 s.
-Wake: 1 or 3 relaxation iterations give the same values to 4 digits at these angles,
-as does a 10-span, 32-node wake. The default 24 x 12 is within 0.5 % (C_L_alpha) and
-0.4 % (k) of the 48 x 12 and 24 x 24 meshes and of their extrapolation; 12 x 12 misses
-k by 2 %. References (AVL, converged): C_L_alpha 3.187, k 0.1010; DATCOM 3.25. VSPAERO's
-wake k is 12 % above AVL's Trefftz-plane value at every mesh (span efficiency 0.88 vs
-0.99); its surface CDi crosses AVL's value near 24 x 12 while still rising.
+Mesh convergence, baseline vehicle, M 0.3, alpha 2 and 4 deg (wing strips per half x
+wing chordwise / nose-plate chordwise: C_L_alpha [1/rad], k; time of one Mach on a
+shared 2-core machine):
+    12 x 12 / 8: 3.2457, 0.11315, 1.8 s      24 x 12 / 8: 3.2214, 0.11315, 4.2 s (default)
+    36 x 12 / 8: 3.2415, 0.11347, 6.5 s      48 x 12 / 8: 3.2353, 0.11941, 10.5 s
+    24 x  6 / 8: 3.3309, 0.10975, 1.5 s      24 x 24 / 8: 3.2382, 0.11188, 8.7 s
+    24 x 12 / 4: 3.2200, 0.11314, 4.7 s      24 x 12 /16: 3.2220, 0.11315, 4.7 s
+    48 x 24 / 8: 3.2035, 0.11989, 20 s
+C_L_alpha of every mesh from 12 x 12 up lies within 0.8 % of the default's (no monotonic
+trend to extrapolate). k: the default is within 0.3 % of 12 and 36 strips and 1.1 % of
+24 chordwise panels; at 48 strips it jumps by 5.5 % while C_L_alpha and the span loading
+barely change: the 48-strip loading carries a spanwise ripple (a Glauert sine-series fit
+of VSPAERO's own strip loading gives k 0.1010 / 0.1015 / 0.1027 / 0.1050 with 4 / 6 / 8 /
+12 modes at 48 strips, but 0.1009-0.1011 for all of them at 24 strips). Wake: VSPAERO
+runs at least 3 relaxation iterations (C_L changes 0.05 % from the 3rd to the 5th); a
+10-span, 32-node wake changes nothing in the 4th digit.
 
-VSPAERO's own viscous zero-lift drag of the wing (``CDo``, the thesis's "default method
-of VSPAERO" for C_D0, section 2.4.1) is reported per Mach in ``info["cdo_wing_vspaero"]``
-at the project's reference Reynolds number; it covers the wing only (no body), so it is
-not a vehicle C_D0 and does not replace the friction build-up.
+Against AVL on the same vehicle (converged, M 0.3): C_L_alpha 3.222 vs 3.223; k 0.1132
+vs 0.1008 (span efficiency 0.88 vs 0.99). The difference is in VSPAERO's ``CDiw``, not
+in its lattice solution: the Trefftz-plane drag of VSPAERO's own span loading (sine-series
+fit above) is 0.1010, AVL's value. On an unswept rectangular AR-8 wing ``CDiw`` gives
+e = 0.990 (the textbook value); the excess is specific to this swept, low-aspect-ratio
+planform.
 """
 from __future__ import annotations
 
@@ -71,10 +83,12 @@ INSTALL_HINT = (
     "the PATH). On Debian/Ubuntu the OpenVSP libraries also need `apt-get install libxml2 "
     "libcminpack1`. Or use backend = \"avl\" (the default)")
 
-# The lattice is flat (no camber, twist or incidence), so C_L(0) = 0 and C_Di(0) = 0:
-# two angles give the slope and k, and the fitted intercept C_L0 checks the linearity.
-DEFAULT_ALPHAS_DEG = (2.0, 4.0)
+# The lattice is flat (no camber, twist or incidence), so C_L(0) = 0 and C_Di(0) = 0 by
+# symmetry: one angle gives the slope and k (each angle costs one solve per Mach); with
+# more, straight-line fits give C_L0 and k as well.
+DEFAULT_ALPHAS_DEG = (4.0,)
 DEFAULT_TIMEOUT_S = 900.0
+FRICTION_SOURCES = ("project", "vspaero")
 
 _API_LOCK = threading.RLock()  # the OpenVSP model is a per-process singleton
 
@@ -145,6 +159,11 @@ class VSPAeroBackend:
     ``wake_iterations``: VSPAERO wake-relaxation iterations (``WakeIters``);
     ``wake_nodes``: nodes per trailing wake line (``NumWakeNodes``);
     ``wing_te_offset_m``: wing root trailing edge ahead of the fuselage base;
+    ``friction``: "project" (the caller's friction build-up) or "vspaero": VSPAERO's own
+    viscous zero-lift drag ``CDo`` of the whole wetted vehicle, per Mach, in
+    ``polar.info["cd_friction"]`` (a second, zero-lift VSPAERO call; see the module
+    docstring); ``reference_altitude_m``: standard-atmosphere altitude of its Reynolds
+    number (the project's reference condition, as subsonic.py's);
     ``threads``: VSPAERO ``-omp`` processes; ``timeout_s``: solver time limit;
     ``log_dir``: directory that receives the solver's input, output and log per call.
     """
@@ -154,7 +173,8 @@ class VSPAeroBackend:
 
     def __init__(self, wing_spanwise: int | None = None, wing_chordwise: int | None = None,
                  nose_chordwise: int | None = None,
-                 wake_iterations: int = 1, wake_nodes: int = 8, wing_te_offset_m: float = 0.0,
+                 wake_iterations: int = 3, wake_nodes: int = 8, wing_te_offset_m: float = 0.0,
+                 friction: str = "project", reference_altitude_m: float = 10_000.0,
                  alphas_deg=DEFAULT_ALPHAS_DEG, threads: int = 1,
                  timeout_s: float = DEFAULT_TIMEOUT_S, log_dir: str | None = None):
         from .vsp_model import VSPMesh
@@ -164,24 +184,32 @@ class VSPAeroBackend:
             wing_spanwise=d.wing_spanwise if wing_spanwise is None else wing_spanwise,
             wing_chordwise=d.wing_chordwise if wing_chordwise is None else wing_chordwise,
             nose_chordwise=d.nose_chordwise if nose_chordwise is None else nose_chordwise)
-        for name, v, lo, hi in (("wake_iterations", wake_iterations, 1, 50),
+        # VSPAERO 7.2 runs at least 3 wake iterations whatever it is asked for (its log
+        # says "Wake Iter: 1 / 3" when asked for 1): fewer are refused, not ignored
+        for name, v, lo, hi in (("wake_iterations", wake_iterations, 3, 50),
                                 ("wake_nodes", wake_nodes, 2, 128), ("threads", threads, 1, 64)):
             if not (isinstance(v, (int, np.integer)) and lo <= v <= hi):
                 raise ValueError(f"VSPAERO {name} = {v!r}: must be an integer in [{lo}, {hi}]")
         if not (0.0 <= wing_te_offset_m < 1e3):
             raise ValueError(f"wing_te_offset_m = {wing_te_offset_m}: must be in [0, 1000) m")
+        if friction not in FRICTION_SOURCES:
+            raise ValueError(f"VSPAERO friction = {friction!r}: allowed {FRICTION_SOURCES}")
+        if not (0.0 <= reference_altitude_m <= 30_000.0):
+            raise ValueError(f"VSPAERO reference_altitude_m = {reference_altitude_m}: allowed "
+                             "[0, 30000] m")
         if not (np.isfinite(timeout_s) and timeout_s > 0):
             raise ValueError(f"VSPAERO timeout_s = {timeout_s}: must be > 0")
         a = tuple(float(v) for v in np.atleast_1d(alphas_deg))
-        if len(a) < 2 or len(set(a)) != len(a) or any(abs(v) > 15 for v in a):
-            raise ValueError(f"VSPAERO alphas_deg = {a}: need >= 2 distinct angles within "
-                             "+-15 deg (the linear range)")
+        if (len(a) < 1 or len(set(a)) != len(a) or any(abs(v) > 15 for v in a)
+                or (len(a) == 1 and a[0] == 0.0)):
+            raise ValueError(f"VSPAERO alphas_deg = {a}: need distinct angles within +-15 deg "
+                             "(the linear range), a single one not 0")
         self.wake_iterations, self.wake_nodes, self.threads = int(wake_iterations), int(wake_nodes), int(threads)
         self.wing_te_offset_m = float(wing_te_offset_m)
+        self.friction, self.reference_altitude_m = friction, float(reference_altitude_m)
         self.alphas_deg, self.timeout_s, self.log_dir = a, float(timeout_s), log_dir
         self.vsp = _import_openvsp()
         self.solver = solver_executable(self.vsp)
-        self._extra_inputs: dict = {}
 
     # ------------------------------------------------------------------ cache key
     def _key(self, geom: AeroGeometry) -> str:
@@ -191,20 +219,25 @@ class VSPAeroBackend:
             h.update(np.ascontiguousarray(np.asarray(arr, float)).tobytes())
         h.update(np.array([geom.body.length, geom.body.diameter], float).tobytes())
         h.update(repr((self.mesh, self.wake_iterations, self.wake_nodes, self.wing_te_offset_m,
-                       self.alphas_deg)).encode())
+                       self.alphas_deg, self.friction, self.reference_altitude_m)).encode())
         return h.hexdigest()
 
     # ------------------------------------------------------------------ one solver call
-    def _write_inputs(self, geom: AeroGeometry, workdir: str, reynolds_cref: float) -> dict:
-        """Build the model and write the VSPAERO input files into ``workdir``."""
-        from .vsp_model import build_model
+    def _write_inputs(self, geom: AeroGeometry, workdir: str, reynolds_cref: float,
+                      friction_model: bool = False) -> dict:
+        """Build the model (the lattice, or the wetted vehicle for ``CDo``) and write the
+        VSPAERO input files into ``workdir``."""
+        from .vsp_model import build_friction_model, build_model
 
         vsp = self.vsp
         pf = geom.planform
         from .avl import quiet_fortran  # OpenVSP prints the solver command line
 
         with _API_LOCK, quiet_fortran():
-            model = build_model(vsp, geom, self.mesh, self.wing_te_offset_m)
+            if friction_model:
+                model = build_friction_model(vsp, geom, self.wing_te_offset_m)
+            else:
+                model = build_model(vsp, geom, self.mesh, self.wing_te_offset_m)
             vsp.SetVSP3FileName(os.path.join(workdir, "vehicle.vsp3"))
             g = "VSPAEROComputeGeometry"
             vsp.SetAnalysisInputDefaults(g)
@@ -226,8 +259,6 @@ class VSPAeroBackend:
             vsp.SetIntAnalysisInput(a, "WakeNumIter", [self.wake_iterations])
             vsp.SetIntAnalysisInput(a, "NumWakeNodes", [self.wake_nodes])
             vsp.SetIntAnalysisInput(a, "NCPU", [self.threads])
-            for k, v in self._extra_inputs.items():  # study hooks (tests/benchmarks)
-                (vsp.SetIntAnalysisInput if isinstance(v, int) else vsp.SetDoubleAnalysisInput)(a, k, [v])
             vsp.SetIntAnalysisInput(a, "StopBeforeRun", [1])  # write the set-up file only
             vsp.ExecAnalysis(a)
             vsp.ClearVSPModel()
@@ -236,12 +267,14 @@ class VSPAeroBackend:
                 raise om.AnalysisError(f"OpenVSP did not write the VSPAERO input vehicle{ext}")
         return model
 
-    def _run(self, geom: AeroGeometry, mach: np.ndarray) -> tuple[dict, dict, str]:
+    def _run(self, geom: AeroGeometry, mach: np.ndarray, alphas_deg=None,
+             friction_model: bool = False) -> tuple[dict, dict, str]:
         """One VSPAERO call over all ``mach`` x ``alphas_deg``: (polar columns, model, log)."""
+        alphas = self.alphas_deg if alphas_deg is None else tuple(alphas_deg)
         re_cref = self._reynolds_cref(geom, mach)
         with tempfile.TemporaryDirectory(prefix="tsto_vspaero_") as work:
-            model = self._write_inputs(geom, work, re_cref)
-            _set_cases(os.path.join(work, "vehicle.vspaero"), mach, self.alphas_deg)
+            model = self._write_inputs(geom, work, re_cref, friction_model)
+            _set_cases(os.path.join(work, "vehicle.vspaero"), mach, alphas)
             cmd = [self.solver, "-omp", str(self.threads), "vehicle"]
             t0 = time.perf_counter()
             try:
@@ -249,7 +282,7 @@ class VSPAeroBackend:
                                    text=True, timeout=self.timeout_s)
             except subprocess.TimeoutExpired as exc:
                 raise om.AnalysisError(f"VSPAERO did not finish within {self.timeout_s:.0f} s "
-                                       f"({mach.size} Mach x {len(self.alphas_deg)} alpha); "
+                                       f"({mach.size} Mach x {len(alphas)} alpha); "
                                        "raise the timeout or coarsen the mesh") from exc
             elapsed = time.perf_counter() - t0
             log = p.stdout + p.stderr
@@ -261,17 +294,20 @@ class VSPAeroBackend:
                 raise om.AnalysisError(f"VSPAERO failed (exit {p.returncode}) without a polar; "
                                        f"last output:\n{tail}")
             cols = read_polar(polar_file)
-            model["lattice_area"] = _lattice_area(os.path.join(work, "vehicle.vspgeom"))
+            if not friction_model:
+                model["lattice_area"] = _lattice_area(os.path.join(work, "vehicle.vspgeom"))
         model["solve_time_s"] = elapsed
         model["reynolds_cref"] = re_cref
         return cols, model, log
 
     def _reynolds_cref(self, geom: AeroGeometry, mach: np.ndarray) -> float:
-        """Reynolds number on c_ref of VSPAERO's viscous CDo (reported, not used): one
-        value per call, the project's reference condition at the middle Mach."""
+        """Reynolds number on c_ref of VSPAERO's viscous CDo: one value per call (the
+        thesis: "a function of the user-specified Reynolds number"), the project's
+        reference condition (``reference_altitude_m``) at the middle Mach of the call."""
         from .subsonic import reference_reynolds_per_m
 
-        return float(reference_reynolds_per_m(float(np.median(mach)))) * geom.planform.mac
+        re_m = reference_reynolds_per_m(float(np.median(mach)), self.reference_altitude_m)
+        return float(re_m) * geom.planform.mac
 
     def _keep_log(self, work: str, log: str) -> None:
         os.makedirs(self.log_dir, exist_ok=True)
@@ -286,9 +322,9 @@ class VSPAeroBackend:
             f.write(log)
 
     def _fit(self, cols: dict, model: dict, mach: np.ndarray) -> np.ndarray:
-        """(nM, 4) rows of C_L0, C_L_alpha, k, CDo(alpha 0) from the polar columns."""
+        """(nM, 4) rows of C_L0, C_L_alpha, k and the lattice's own CDo (alpha 0)."""
         expected = model["area"]
-        if not np.isclose(model["lattice_area"], expected, rtol=2e-3):
+        if not np.isclose(model["lattice_area"], expected, rtol=1e-4):
             raise om.AnalysisError(f"VSPAERO lattice area {model['lattice_area']:.4f} m^2 differs "
                                    f"from the geometry's {expected:.4f} m^2")
         out = np.empty((mach.size, 4))
@@ -299,10 +335,13 @@ class VSPAeroBackend:
                 raise om.AnalysisError(f"VSPAERO returned {alpha.size} of {len(self.alphas_deg)} "
                                        f"angles of attack at Mach {m}")
             cl, cdiw, cdo = cols["CLi"][sel], cols["CDiw"][sel], cols["CDo"][sel]
-            cla, cl0 = np.polyfit(np.radians(alpha), cl, 1)
-            k = np.polyfit(cl**2, cdiw, 1)[0]
-            # zero-lift CDo: VSPAERO's CDo grows ~ alpha^2; extrapolate to alpha = 0
-            cd0 = float(np.polyfit(alpha**2, cdo, 1)[1])
+            if alpha.size == 1:  # flat lattice: lines through the origin
+                cl0, cla, k = 0.0, float(cl[0] / np.radians(alpha[0])), float(cdiw[0] / cl[0]**2)
+                cd0 = float(cdo[0])  # the lattice's CDo (near zero lift)
+            else:
+                cla, cl0 = np.polyfit(np.radians(alpha), cl, 1)
+                k = np.polyfit(cl**2, cdiw, 1)[0]
+                cd0 = float(np.polyfit(alpha**2, cdo, 1)[1])  # the lattice's CDo at alpha 0
             vals = np.array([cl0, cla, k, cd0])
             if not (np.all(np.isfinite(vals)) and cla > 0 and k > 0):
                 raise om.AnalysisError(f"VSPAERO returned a non-physical polar at Mach {m}: "
@@ -329,10 +368,28 @@ class VSPAeroBackend:
                 self._cache.popitem(last=False)
             info.update(solve_time_s=model["solve_time_s"], lattice_area=model["lattice_area"],
                         reynolds_cref=model["reynolds_cref"])
+            if self.friction == "vspaero":
+                cdo = self._friction(geom, todo)
+                for mi, v in zip(todo, cdo):
+                    self._cache[(key, float(mi))][3] = v
         out = np.array([self._cache[(key, float(v))] for v in m])
-        info["cdo_wing_vspaero"] = out[:, 3].copy()  # VSPAERO's wing-only viscous CDo
+        if self.friction == "vspaero":
+            info["cd_friction"] = out[:, 3].copy()  # whole-vehicle viscous CDo, on S_ref
         return VLMPolar(mach=m, cl0=out[:, 0], cl_alpha=out[:, 1], k_induced=out[:, 2],
                         s_ref=geom.planform.area, info=info)
+
+    def _friction(self, geom: AeroGeometry, mach: np.ndarray) -> np.ndarray:
+        """VSPAERO's viscous zero-lift drag CDo of the wetted vehicle per Mach (alpha 0)."""
+        cols, _, _ = self._run(geom, mach, alphas_deg=(0.0,), friction_model=True)
+        out = np.empty(mach.size)
+        for i, m in enumerate(mach):
+            sel = np.isclose(cols["Mach"], m, rtol=0, atol=1e-9)
+            if np.count_nonzero(sel) != 1:
+                raise om.AnalysisError(f"VSPAERO friction run: no zero-lift case at Mach {m}")
+            out[i] = float(cols["CDo"][sel][0])
+        if not np.all(np.isfinite(out) & (out > 0)):
+            raise om.AnalysisError(f"VSPAERO returned a non-physical CDo {out}")
+        return out
 
     def run_columns(self, geom: AeroGeometry, mach, alphas_deg=None, beta_deg: float = 0.0) -> dict:
         """Raw polar columns of one uncached VSPAERO call (checks: side force, moments)."""
