@@ -103,6 +103,53 @@ def test_symmetric_vehicle_has_no_side_force_and_lattice_matches(baseline, tmp_p
     assert out == "" and err == ""
 
 
+@needs_openvsp
+def test_friction_model_is_the_projects_wetted_vehicle(baseline, tmp_path, monkeypatch):
+    import openvsp as vsp
+
+    from tsto_mdo.aero.vsp_model import build_friction_model
+    from tsto_mdo.aero.vspaero import _API_LOCK
+    from tsto_mdo.physics.friction import exposed_wing
+    monkeypatch.chdir(tmp_path)
+    with _API_LOCK:
+        m = build_friction_model(vsp, baseline)
+        width = vsp.GetParmVal(m["body"], "Y_Len", "BBox")
+        length = vsp.GetParmVal(m["body"], "X_Len", "BBox")
+        vsp.SetAnalysisInputDefaults("CompGeom")
+        rid = vsp.ExecAnalysis("CompGeom")
+        names = vsp.GetStringResults(rid, "Comp_Name")
+        wet = dict(zip(names, vsp.GetDoubleResults(rid, "Wet_Area")))
+        theo = {}
+        for n, a in zip(names, vsp.GetDoubleResults(rid, "Theo_Area")):
+            theo[n] = theo.get(n, 0.0) + a
+        vsp.ClearVSPModel()
+    b = baseline.body
+    assert width == pytest.approx(b.diameter, rel=1e-6) and length == pytest.approx(b.length)
+    # the project's body (its wetted area) plus the flat 2.4 m base disc
+    assert wet["fuselage"] == pytest.approx(b.wetted_area + b.base_area, rel=0.01)
+    ex = exposed_wing(baseline.root_chords, baseline.tip_chords, baseline.spans,
+                      baseline.le_sweeps, 0.5 * b.diameter)
+    assert theo["exposed_wing"] == pytest.approx(2 * ex.total_area * (1 + 0.04), rel=0.03)
+    assert "vertical_tail" in wet
+
+
+@needs_openvsp
+def test_vspaero_friction_drag_beside_the_buildup(baseline, fresh_cache):
+    from tsto_mdo.aero.subsonic import friction_drag, reference_reynolds_per_m
+    from tsto_mdo.aero.vspaero import VSPAeroBackend
+    mach = np.array([0.3])
+    p = VSPAeroBackend(friction="vspaero").polar(baseline, mach)
+    cdo = p.info["cd_friction"][0]
+    # Reynolds number of the project's reference condition (10 km, M 0.3) on c_ref
+    assert p.info["reynolds_cref"] == pytest.approx(
+        reference_reynolds_per_m(0.3)[()] * baseline.planform.mac, rel=1e-9)
+    buildup, _ = friction_drag(baseline, mach, reference_reynolds_per_m(mach))
+    # measured 0.0092 against the build-up's 0.0136 (VSPAERO has no form or interference
+    # factors): within a factor 0.5-1 of it, the range of a flat-plate estimate
+    assert 0.5 < cdo / buildup[0] < 1.0
+    assert "cd_friction" not in VSPAeroBackend().polar(baseline, mach).info
+
+
 # ------------------------------------------------------------------ against AVL
 @needs_openvsp
 def test_lift_slope_and_induced_drag_against_avl(baseline):

@@ -232,11 +232,16 @@ def _add_body(vsp, geom: AeroGeometry, n_nose: int = 8, tess_u: int = 33, tess_w
     for k in range(xs.size):
         vsp.ChangeXSecShape(surf, k, vsp.XS_POINT if k == 0 else vsp.XS_CIRCLE)
     vsp.Update()
-    for k in range(xs.size):
+    for k in range(xs.size):  # front to back; OpenVSP bounds each station by its neighbours
         xsec = vsp.GetXSec(surf, k)
         vsp.SetParmVal(vsp.GetXSecParm(xsec, "XLocPercent"), float(xs[k] / b.length))
         if k:
             vsp.SetParmVal(vsp.GetXSecParm(xsec, "Circle_Diameter"), float(ds[k]))
+        vsp.Update()
+    # OpenVSP's default end tangents (+-45 deg) bulge the skin between the last two
+    # stations to 2.8 D: a straight cylinder from the nose's end to the base instead
+    for k in (xs.size - 2, xs.size - 1):
+        vsp.SetXSecTanAngles(vsp.GetXSec(surf, k), vsp.XSEC_BOTH_SIDES, 0.0, 0.0, 0.0, 0.0)
     vsp.SetParmVal(fid, "CapUMaxOption", "EndCap", float(vsp.FLAT_END_CAP))
     vsp.SetParmVal(fid, "Tess_U", "Shape", float(tess_u))
     vsp.SetParmVal(fid, "Tess_W", "Shape", float(tess_w))
