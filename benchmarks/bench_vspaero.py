@@ -3,8 +3,8 @@ against AVL (baseline and alternative wing, M 0.1-0.9). Needs OpenVSP (skips wit
 
 sweep     : one VSPAERO call over the case's 10 subsonic Mach numbers (the table path)
 per-Mach  : ten calls of one Mach each (the old back end's pattern)
-check     : C_L_alpha and k of VSPAERO (reference wing) against AVL's reference wing
-            (fuselage=False) and AVL's exposed wing + body plate (the default AVL model)
+check     : C_L_alpha and k of VSPAERO against AVL on the same vehicle (exposed wing +
+            body plate, AVL's default) and AVL's bare reference wing
 
 mesh      : (--mesh-study) C_L_alpha and k of the baseline vehicle at M 0.3 against
             refinement of each mesh count (run once; numbers in aero/vspaero.py)
@@ -69,21 +69,21 @@ def main(argv=None):
         AVLBackend().polar(base, mach)
         avl = time.perf_counter() - t0
         print(f"baseline {mach.size}-Mach polar: VSPAERO one sweep call {sweep:.1f} s, "
-              f"{mach.size} per-Mach calls {per:.1f} s; AVL {avl:.2f} s")
+              f"{mach.size} per-Mach calls {per:.1f} s; AVL {avl:.2f} s", flush=True)
     if args.skip_check:
         return 0
-    print("wing              Mach  CLa_vsp  CLa_avl_ref  CLa_avl_wb  dCLa_ref   k_vsp  k_avl_ref  "
-          "k_avl_wb  dk_ref")
+    print("wing              Mach  CLa_vsp  CLa_avl  dCLa    CLa_avl_bare   k_vsp   k_avl   dk     "
+          "k_avl_bare")
     for name in ("baseline", "alternative_wing"):
         _, g = geometry(name)
         v = VSPAeroBackend().polar(g, CHECK_MACH)
-        r = AVLBackend(fuselage=False).polar(g, CHECK_MACH)
-        w = AVLBackend().polar(g, CHECK_MACH)
+        w = AVLBackend().polar(g, CHECK_MACH)  # the same vehicle: exposed wing + body plate
+        r = AVLBackend(fuselage=False).polar(g, CHECK_MACH)  # the bare reference wing
         for i, m in enumerate(CHECK_MACH):
-            print(f"{name:16s}  {m:4.2f}  {v.cl_alpha[i]:7.4f}  {r.cl_alpha[i]:11.4f}  "
-                  f"{w.cl_alpha[i]:10.4f}  {v.cl_alpha[i] / r.cl_alpha[i] - 1:+8.2%}  "
-                  f"{v.k_induced[i]:6.4f}  {r.k_induced[i]:9.4f}  {w.k_induced[i]:8.4f}  "
-                  f"{v.k_induced[i] / r.k_induced[i] - 1:+6.1%}")
+            print(f"{name:16s}  {m:4.2f}  {v.cl_alpha[i]:7.4f}  {w.cl_alpha[i]:7.4f}  "
+                  f"{v.cl_alpha[i] / w.cl_alpha[i] - 1:+6.2%}  {r.cl_alpha[i]:7.4f}       "
+                  f"{v.k_induced[i]:6.4f}  {w.k_induced[i]:6.4f}  "
+                  f"{v.k_induced[i] / w.k_induced[i] - 1:+6.1%}  {r.k_induced[i]:6.4f}", flush=True)
     return 0
 
 

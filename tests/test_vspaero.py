@@ -137,16 +137,17 @@ def test_friction_model_is_the_projects_wetted_vehicle(baseline, tmp_path, monke
 def test_vspaero_friction_drag_beside_the_buildup(baseline, fresh_cache):
     from tsto_mdo.aero.subsonic import friction_drag, reference_reynolds_per_m
     from tsto_mdo.aero.vspaero import VSPAeroBackend
-    mach = np.array([0.3])
+    mach = np.array([0.3, 0.6])
     p = VSPAeroBackend(friction="vspaero").polar(baseline, mach)
-    cdo = p.info["cd_friction"][0]
-    # Reynolds number of the project's reference condition (10 km, M 0.3) on c_ref
-    assert p.info["reynolds_cref"] == pytest.approx(
-        reference_reynolds_per_m(0.3)[()] * baseline.planform.mac, rel=1e-9)
+    cdo = p.info["cd_friction"]
+    # each Mach at the project's reference Reynolds number (10 km, that Mach) on c_ref
+    re = reference_reynolds_per_m(mach) * baseline.planform.mac
+    assert np.allclose(p.info["friction_reynolds_cref"], re, rtol=1e-12)
+    assert cdo[1] < cdo[0]  # twice the Reynolds number, thinner boundary layer
     buildup, _ = friction_drag(baseline, mach, reference_reynolds_per_m(mach))
-    # measured 0.0092 against the build-up's 0.0136 (VSPAERO has no form or interference
-    # factors): within a factor 0.5-1 of it, the range of a flat-plate estimate
-    assert 0.5 < cdo / buildup[0] < 1.0
+    # measured 0.0092 against the build-up's 0.0136 at M 0.3 (VSPAERO has no form or
+    # interference factors): within a factor 0.5-1 of it, the range of a flat-plate estimate
+    assert np.all((0.5 < cdo / buildup) & (cdo / buildup < 1.0))
     assert "cd_friction" not in VSPAeroBackend().polar(baseline, mach).info
 
 

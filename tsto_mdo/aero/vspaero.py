@@ -268,13 +268,14 @@ class VSPAeroBackend:
         return model
 
     def _run(self, geom: AeroGeometry, mach: np.ndarray, alphas_deg=None,
-             friction_model: bool = False) -> tuple[dict, dict, str]:
-        """One VSPAERO call over all ``mach`` x ``alphas_deg``: (polar columns, model, log)."""
+             friction_model: bool = False, reynolds=None) -> tuple[dict, dict, str]:
+        """One VSPAERO call over all ``mach`` x ``alphas_deg`` (x ``reynolds`` on c_ref, when
+        given): (polar columns, model, log)."""
         alphas = self.alphas_deg if alphas_deg is None else tuple(alphas_deg)
-        re_cref = self._reynolds_cref(geom, mach)
+        re_cref = self._reynolds_cref(geom, mach) if reynolds is None else float(reynolds[0])
         with tempfile.TemporaryDirectory(prefix="tsto_vspaero_") as work:
             model = self._write_inputs(geom, work, re_cref, friction_model)
-            _set_cases(os.path.join(work, "vehicle.vspaero"), mach, alphas)
+            _set_cases(os.path.join(work, "vehicle.vspaero"), mach, alphas, reynolds)
             cmd = [self.solver, "-omp", str(self.threads), "vehicle"]
             t0 = time.perf_counter()
             try:
@@ -301,8 +302,7 @@ class VSPAeroBackend:
         return cols, model, log
 
     def _reynolds_cref(self, geom: AeroGeometry, mach: np.ndarray) -> float:
-        """Reynolds number on c_ref of VSPAERO's viscous CDo: one value per call (the
-        thesis: "a function of the user-specified Reynolds number"), the project's
+        """Reynolds number on c_ref of the lattice run (its CDo is not used): the project's
         reference condition (``reference_altitude_m``) at the middle Mach of the call."""
         from .subsonic import reference_reynolds_per_m
 
@@ -374,18 +374,28 @@ class VSPAeroBackend:
                     self._cache[(key, float(mi))][3] = v
         out = np.array([self._cache[(key, float(v))] for v in m])
         if self.friction == "vspaero":
+            from .subsonic import reference_reynolds_per_m
             info["cd_friction"] = out[:, 3].copy()  # whole-vehicle viscous CDo, on S_ref
+            info["friction_reynolds_cref"] = (np.atleast_1d(reference_reynolds_per_m(
+                m, self.reference_altitude_m)) * geom.planform.mac)
         return VLMPolar(mach=m, cl0=out[:, 0], cl_alpha=out[:, 1], k_induced=out[:, 2],
                         s_ref=geom.planform.area, info=info)
 
     def _friction(self, geom: AeroGeometry, mach: np.ndarray) -> np.ndarray:
-        """VSPAERO's viscous zero-lift drag CDo of the wetted vehicle per Mach (alpha 0)."""
-        cols, _, _ = self._run(geom, mach, alphas_deg=(0.0,), friction_model=True)
+        """VSPAERO's viscous zero-lift drag CDo of the wetted vehicle per Mach (alpha 0), at
+        each Mach's reference Reynolds number. VSPAERO's CDo depends on the Reynolds number
+        only (identical to every digit at M 0.3 and 0.6), and a Reynolds list multiplies
+        its cases, so one call runs one Mach over the per-Mach Reynolds numbers."""
+        from .subsonic import reference_reynolds_per_m
+
+        re = np.atleast_1d(reference_reynolds_per_m(mach, self.reference_altitude_m)) * geom.planform.mac
+        cols, _, _ = self._run(geom, np.array([float(np.median(mach))]), alphas_deg=(0.0,),
+                               friction_model=True, reynolds=re)
         out = np.empty(mach.size)
-        for i, m in enumerate(mach):
-            sel = np.isclose(cols["Mach"], m, rtol=0, atol=1e-9)
-            if np.count_nonzero(sel) != 1:
-                raise om.AnalysisError(f"VSPAERO friction run: no zero-lift case at Mach {m}")
+        for i, r in enumerate(re):
+            sel = np.isclose(cols["Re/1e6"], r / 1e6, rtol=1e-6, atol=0)
+            if np.count_nonzero(sel) < 1:
+                raise om.AnalysisError(f"VSPAERO friction run: no zero-lift case at Re {r:.4g}")
             out[i] = float(cols["CDo"][sel][0])
         if not np.all(np.isfinite(out) & (out > 0)):
             raise om.AnalysisError(f"VSPAERO returned a non-physical CDo {out}")
@@ -409,15 +419,17 @@ class VSPAeroBackend:
         cls._cache.clear()
 
 
-def _set_cases(path: str, mach, alphas_deg) -> None:
-    """Put the exact Mach and alpha lists into a VSPAERO set-up file (OpenVSP writes an
-    evenly spaced sweep; VSPAERO 7.2's ``-fs`` appends to the file's lists instead of
-    replacing them)."""
+def _set_cases(path: str, mach, alphas_deg, reynolds=None) -> None:
+    """Put the exact Mach, alpha (and Reynolds number) lists into a VSPAERO set-up file
+    (OpenVSP writes an evenly spaced sweep; VSPAERO 7.2's ``-fs`` appends to the file's
+    lists instead of replacing them)."""
     with open(path) as f:
         lines = f.read().splitlines()
     found = set()
     for i, ln in enumerate(lines):
         key = ln.split("=")[0].strip()
+        if key == "ReCref" and reynolds is not None and "=" in ln:
+            lines[i] = "ReCref = " + ", ".join(f"{float(v):.12g}" for v in reynolds)
         if key in ("Mach", "AoA", "Beta") and "=" in ln:
             vals = {"Mach": mach, "AoA": alphas_deg, "Beta": [0.0]}[key]
             lines[i] = f"{key} = " + ", ".join(f"{float(v):.12g}" for v in vals)
