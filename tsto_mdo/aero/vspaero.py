@@ -48,8 +48,9 @@ of VSPAERO's own strip loading gives k 0.1010 / 0.1015 / 0.1027 / 0.1050 with 4 
 runs at least 3 relaxation iterations (C_L changes 0.05 % from the 3rd to the 5th); a
 10-span, 32-node wake changes nothing in the 4th digit.
 
-Against AVL on the same vehicle (converged, M 0.3): C_L_alpha 3.222 vs 3.223; k 0.1132
-vs 0.1008 (span efficiency 0.88 vs 0.99). The difference is in VSPAERO's ``CDiw``, not
+Against AVL on the same vehicle (default mesh, one angle, M 0.3): C_L_alpha 3.2247 vs
+3.2230; k 0.1131 vs 0.1008 (span efficiency 0.88 vs 0.99); M 0.1-0.9 for the baseline and
+the alternative wing in README.md (C_L_alpha within 1.1 %, k +4 to +37 %). The difference is in VSPAERO's ``CDiw``, not
 in its lattice solution: the Trefftz-plane drag of VSPAERO's own span loading (sine-series
 fit above) is 0.1010, AVL's value. On an unswept rectangular AR-8 wing ``CDiw`` gives
 e = 0.990 (the textbook value); the excess is specific to this swept, low-aspect-ratio
