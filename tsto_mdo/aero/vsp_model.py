@@ -18,6 +18,10 @@ planform is cut differently, so that VSPAERO sees one continuous lattice:
   of the lattice, behind the base inside the body's side line).
 - Vertical tail: in the symmetry plane, no load at zero sideslip: left out (as AVL).
 - Placement: the theoretical root trailing edge ``wing_te_offset_m`` ahead of the base.
+  With the wing ahead of the base, the body between the wing's trailing edge and the base
+  is not in the lattice (AVL's plate runs on to the base): at 2 m, C_L_alpha 3.224 against
+  AVL's 3.311 (-2.7 %). An aft plate behind the wing's trailing edge, sharing its nodes,
+  breaks VSPAERO's wake tracing as the T-junctions below do (three sheets, C_L_alpha 2.40).
 - Thickness: each wing panel's t/c on both of its sections (the tip one too). VSPAERO
   solves the camber surface; t/c enters only its viscous C_Do.
 
