@@ -264,6 +264,18 @@ def test_two_concurrent_processes_in_one_directory_agree(tmp_path):
     assert os.listdir(tmp_path) == []  # no solver files in the shared working directory
 
 
+@needs_openvsp
+def test_solver_log_only_when_asked(baseline, fresh_cache, tmp_path):
+    from tsto_mdo.aero.vspaero import VSPAeroBackend
+    log = tmp_path / "log"
+    VSPAeroBackend(**COARSE, log_dir=str(log)).polar(baseline, [0.3, 0.5])
+    (run,) = list(log.iterdir())  # one call, one folder
+    text = (run / "vspaero.log").read_text()
+    assert "VSPAERO" in text and len(text) > 10_000  # the solver's whole output
+    setup = (run / "vehicle.vspaero").read_text()
+    assert "Mach = 0.3, 0.5" in setup and "AoA = 4" in setup
+
+
 # ------------------------------------------------------------------ failures are clear
 @needs_openvsp
 def test_solver_timeout_is_an_analysis_error(baseline, fresh_cache):
@@ -303,25 +315,38 @@ sys.path.insert(0, {site!r}); sys.path.insert(1, {root!r})
 {block}
 from tsto_mdo.aero.vspaero import VSPAeroUnavailable, check_install
 try:
-    print("OK", check_install())
+    path = check_install()
 except VSPAeroUnavailable as exc:
     print("UNAVAILABLE", exc)
+else:
+    if {solve!r}:  # a whole polar through this install
+        import numpy as np
+        from tsto_mdo.aero.vspaero import VSPAeroBackend
+        from tsto_mdo.aero.geometry import aero_geometry_from_case
+        from tsto_mdo.case import load_case
+        from tsto_mdo.physics.geometry import body_shape
+        body = body_shape(15.6, 1.4 * 2.4, np.pi * 1.2**2, np.pi * 2.4)
+        g = aero_geometry_from_case(load_case({case!r}), body)
+        p = VSPAeroBackend(**{opts!r}).polar(g, [0.3])
+        print("CLA", p.cl_alpha[0])
+    print("OK", path)
 """
 
 
-def _check_in_child(tmp_path, drop=None, block=""):
+def _check_in_child(tmp_path, drop=None, block="", solve=False):
     site = _fake_install(tmp_path, drop) if drop else tmp_path
-    code = _CHECK.format(site=str(site), root=str(ROOT), block=block)
+    code = _CHECK.format(site=str(site), root=str(ROOT), block=block, solve=solve,
+                         case=str(CASES / "baseline.toml"), opts=COARSE)
     p = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
                        text=True, timeout=120)  # a hang fails here, it does not block
     assert p.returncode == 0, p.stderr[-2000:]
-    return p.stdout.strip().splitlines()[-1]
+    return p.stdout.strip().splitlines()
 
 
 @needs_openvsp
 def test_missing_solver_is_a_clear_error(tmp_path, monkeypatch):
     monkeypatch.setenv("PATH", "/usr/bin:/bin")  # no other vspaero on the PATH
-    line = _check_in_child(tmp_path, drop="vspaero")
+    line = _check_in_child(tmp_path, drop="vspaero")[-1]
     assert line.startswith("UNAVAILABLE") and "'vspaero' was not found" in line
     assert "openvsp.org" in line
 
@@ -329,12 +354,14 @@ def test_missing_solver_is_a_clear_error(tmp_path, monkeypatch):
 @needs_openvsp
 def test_missing_viewer_does_not_hang(tmp_path):
     # OpenVSP itself would wait forever without vspviewer; this back end does not need it
-    line = _check_in_child(tmp_path, drop="vspviewer")
-    assert line.startswith("OK") and line.endswith("vspaero")
+    lines = _check_in_child(tmp_path, drop="vspviewer", solve=True)
+    assert lines[-1].startswith("OK") and lines[-1].endswith("vspaero")
+    cla = float(lines[-2].split()[1])  # the polar was computed (coarse mesh)
+    assert 3.1 < cla < 3.4
 
 
 @needs_openvsp
 @pytest.mark.parametrize("module", ["six", "degen_geom", "utilities"])
 def test_missing_helper_package_is_a_clear_error(tmp_path, module):
-    line = _check_in_child(tmp_path, block=f"sys.modules[{module!r}] = None")
+    line = _check_in_child(tmp_path, block=f"sys.modules[{module!r}] = None")[-1]
     assert line.startswith("UNAVAILABLE") and f"'{module}'" in line and "pip install" in line

@@ -74,8 +74,8 @@ from .backend import VLMPolar, check_subsonic_mach
 from .geometry import AeroGeometry
 
 INSTALL_HINT = (
-    "the 'vspaero' aero back end needs OpenVSP >= 3.40 with its Python API, which is not on "
-    "PyPI. Download OpenVSP from https://openvsp.org/download.php (or build it from "
+    "the 'vspaero' aero back end needs OpenVSP (tested with 3.50.5, VSPAERO 7.2.2) with its "
+    "Python API, which is not on PyPI. Download OpenVSP from https://openvsp.org/download.php (or build it from "
     "https://github.com/OpenVSP/OpenVSP) and install its four Python packages from the "
     "distribution's python/ folder into this environment: `pip install --no-deps "
     "<OpenVSP>/python/openvsp_config <OpenVSP>/python/utilities <OpenVSP>/python/degen_geom "
@@ -402,7 +402,7 @@ class VSPAeroBackend:
             raise om.AnalysisError(f"VSPAERO returned a non-physical CDo {out}")
         return out
 
-    def run_columns(self, geom: AeroGeometry, mach, alphas_deg=None, beta_deg: float = 0.0) -> dict:
+    def run_columns(self, geom: AeroGeometry, mach, alphas_deg=None) -> dict:
         """Raw polar columns of one uncached VSPAERO call (checks: side force, moments)."""
         m = check_subsonic_mach(mach)
         saved = self.alphas_deg
