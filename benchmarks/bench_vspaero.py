@@ -43,7 +43,11 @@ def main(argv=None):
     ap.add_argument("--mesh-study", action="store_true")
     args = ap.parse_args(argv)
     try:
-        from tsto_mdo.aero.vspaero import VSPAeroBackend, VSPAeroUnavailable, check_install
+        from tsto_mdo.aero.vspaero import (
+            VSPAeroBackend,
+            VSPAeroUnavailable,
+            check_install,
+        )
         check_install()
     except VSPAeroUnavailable as exc:
         print(f"bench_vspaero: skipped ({str(exc)[:80]}...)")

@@ -338,7 +338,7 @@ def _check_in_child(tmp_path, drop=None, block="", solve=False):
     code = _CHECK.format(site=str(site), root=str(ROOT), block=block, solve=solve,
                          case=str(CASES / "baseline.toml"), opts=COARSE)
     p = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
-                       text=True, timeout=120)  # a hang fails here, it does not block
+                       text=True, timeout=120, check=False)  # a hang fails here, it does not block
     assert p.returncode == 0, p.stderr[-2000:]
     return p.stdout.strip().splitlines()
 

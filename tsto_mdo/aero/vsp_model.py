@@ -147,7 +147,7 @@ def build_model(vsp, geom: AeroGeometry, mesh: VSPMesh = VSPMesh(), wing_te_offs
         wx = np.insert(x, k, np.interp(r_side, y, x))
         wc = np.insert(c, k, np.interp(r_side, y, c))
         wtc = np.insert(tc, k - 1, tc[k - 1])  # the split panel keeps its t/c on both parts
-    n_in = max(2, int(round(mesh.wing_spanwise * r_side / y[-1])))
+    n_in = max(2, round(float(mesh.wing_spanwise * r_side / y[-1])))
     if n_in >= mesh.wing_spanwise:
         raise ValueError(f"VSPAERO mesh wing_spanwise = {mesh.wing_spanwise} leaves no strip "
                          f"outside the body (needs > {n_in})")
@@ -176,7 +176,7 @@ def build_model(vsp, geom: AeroGeometry, mesh: VSPMesh = VSPMesh(), wing_te_offs
     nose_area = float(np.sum(np.diff(yb) * (cb[:-1] + cb[1:])))
     return {"wing": wing, "nose": nose, "wing_area": float(pf.area), "nose_area": nose_area,
             "area": float(pf.area) + nose_area, "span": 2.0 * float(y[-1]), "x_root_le": float(x0),
-            "strips": int(mesh.wing_spanwise),
+            "strips": mesh.wing_spanwise,
             "panels": 2 * (int(mesh.wing_spanwise) * mesh.wing_chordwise + (yb.size - 1) * mesh.nose_chordwise)}
 
 

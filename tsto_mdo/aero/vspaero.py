@@ -100,7 +100,7 @@ class VSPAeroUnavailable(ImportError):
 
 def _import_openvsp():
     try:
-        import openvsp as vsp  # noqa: PLC0415
+        import openvsp as vsp
     except ImportError as exc:
         missing = (getattr(exc, "name", None) or str(exc)).split(".")[0]  # the package
         raise VSPAeroUnavailable(f"cannot import OpenVSP (missing module {missing!r}): "
@@ -115,10 +115,8 @@ def solver_executable(vsp) -> str:
     VSPAERO path, or the PATH; :class:`VSPAeroUnavailable` when there is none."""
     here = os.path.dirname(os.path.abspath(vsp.__file__))
     candidates = [os.path.join(here, "vspaero")]
-    try:
+    if hasattr(vsp, "GetVSPAEROPath"):
         candidates.append(os.path.join(vsp.GetVSPAEROPath(), "vspaero"))
-    except Exception:  # noqa: BLE001 - an API without the call: fall through to PATH
-        pass
     on_path = shutil.which("vspaero")
     if on_path:
         candidates.append(on_path)
@@ -169,7 +167,7 @@ class VSPAeroBackend:
     ``log_dir``: directory that receives the solver's input, output and log per call.
     """
     name = "vspaero"
-    _cache: "OrderedDict[tuple, np.ndarray]" = OrderedDict()  # (key, mach) -> values
+    _cache: OrderedDict[tuple, np.ndarray] = OrderedDict()  # noqa: RUF012 - shared on purpose
     _MAX_CACHE = 4096
 
     def __init__(self, wing_spanwise: int | None = None, wing_chordwise: int | None = None,
@@ -281,7 +279,7 @@ class VSPAeroBackend:
             t0 = time.perf_counter()
             try:
                 p = subprocess.run(cmd, cwd=work, stdin=subprocess.DEVNULL, capture_output=True,
-                                   text=True, timeout=self.timeout_s)
+                                   text=True, timeout=self.timeout_s, check=False)
             except subprocess.TimeoutExpired as exc:
                 raise om.AnalysisError(f"VSPAERO did not finish within {self.timeout_s:.0f} s "
                                        f"({mach.size} Mach x {len(alphas)} alpha); "
@@ -363,16 +361,14 @@ class VSPAeroBackend:
         if todo.size:
             cols, model, _ = self._run(geom, todo)
             rows = self._fit(cols, model, todo)
+            if self.friction == "vspaero":  # before caching: a failure leaves no half entry
+                rows[:, 3] = self._friction(geom, todo)
             for mi, row in zip(todo, rows):
                 self._cache[(key, float(mi))] = row
             while len(self._cache) > self._MAX_CACHE:
                 self._cache.popitem(last=False)
             info.update(solve_time_s=model["solve_time_s"], lattice_area=model["lattice_area"],
                         reynolds_cref=model["reynolds_cref"])
-            if self.friction == "vspaero":
-                cdo = self._friction(geom, todo)
-                for mi, v in zip(todo, cdo):
-                    self._cache[(key, float(mi))][3] = v
         out = np.array([self._cache[(key, float(v))] for v in m])
         if self.friction == "vspaero":
             from .subsonic import reference_reynolds_per_m
@@ -405,13 +401,8 @@ class VSPAeroBackend:
     def run_columns(self, geom: AeroGeometry, mach, alphas_deg=None) -> dict:
         """Raw polar columns of one uncached VSPAERO call (checks: side force, moments)."""
         m = check_subsonic_mach(mach)
-        saved = self.alphas_deg
-        try:
-            if alphas_deg is not None:
-                self.alphas_deg = tuple(float(v) for v in np.atleast_1d(alphas_deg))
-            cols, model, _ = self._run(geom, m)
-        finally:
-            self.alphas_deg = saved
+        alphas = None if alphas_deg is None else tuple(float(v) for v in np.atleast_1d(alphas_deg))
+        cols, model, _ = self._run(geom, m, alphas_deg=alphas)  # the instance is not changed
         cols["_model"] = model
         return cols
 
