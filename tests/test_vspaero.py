@@ -145,8 +145,8 @@ def test_vspaero_friction_drag_beside_the_buildup(baseline, fresh_cache):
     assert np.allclose(p.info["friction_reynolds_cref"], re, rtol=1e-12)
     assert cdo[1] < cdo[0]  # twice the Reynolds number, thinner boundary layer
     buildup, _ = friction_drag(baseline, mach, reference_reynolds_per_m(mach))
-    # measured 0.0092 against the build-up's 0.0136 at M 0.3 (VSPAERO has no form or
-    # interference factors): within a factor 0.5-1 of it, the range of a flat-plate estimate
+    # measured 0.0092 against the build-up's 0.0136 at M 0.3 (VSPAERO's own flat-plate
+    # estimate with fixed allowances, no form factors): within a factor 0.5-1 of it
     assert np.all((0.5 < cdo / buildup) & (cdo / buildup < 1.0))
     assert "cd_friction" not in VSPAeroBackend().polar(baseline, mach).info
 

@@ -52,7 +52,9 @@ Against AVL on the same vehicle (default mesh, one angle, M 0.3): C_L_alpha 3.22
 3.2230; k 0.1131 vs 0.1008 (span efficiency 0.88 vs 0.99); M 0.1-0.9 for the baseline and
 the alternative wing in README.md (C_L_alpha within 1.1 %, k +4 to +37 %). The difference is in VSPAERO's ``CDiw``, not
 in its lattice solution: the Trefftz-plane drag of VSPAERO's own span loading (sine-series
-fit above) is 0.1010, AVL's value. On an unswept rectangular AR-8 wing ``CDiw`` gives
+fit above) is 0.1010, AVL's value. ``CDiw`` is VSPAERO's "modified trailing edge induced
+drag calculation" (Kutta-Joukowski on the bound vortices with the wake-induced velocity at
+the trailing edge), not a far-field Trefftz-plane integral. On an unswept rectangular AR-8 wing ``CDiw`` gives
 e = 0.990 (the textbook value); the excess is specific to this swept, low-aspect-ratio
 planform.
 """
