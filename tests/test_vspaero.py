@@ -173,6 +173,17 @@ def test_lift_slope_and_induced_drag_against_avl(baseline):
     assert np.allclose(v.k_induced, a.k_induced, rtol=0.15)
 
 
+@needs_openvsp
+def test_cranked_alternative_wing_against_avl():
+    g = case_geometry("alternative_wing")  # two panels, unswept inboard trailing edge
+    assert np.atleast_1d(g.root_chords).size == 2
+    v = get_backend("vspaero").polar(g, [0.3])
+    a = AVLBackend().polar(g, [0.3])
+    assert v.info["lattice_area"] > g.planform.area  # wing + nose plate, checked in polar()
+    assert v.cl_alpha[0] == pytest.approx(a.cl_alpha[0], rel=0.03)  # measured +0.01 %
+    assert v.k_induced[0] == pytest.approx(a.k_induced[0], rel=0.06)  # measured +4.6 %
+
+
 @pytest.mark.slow
 @needs_openvsp
 def test_default_mesh_is_converged(baseline, fresh_cache):
