@@ -4,7 +4,8 @@ For each leaf key of the case schema (walked from the dataclasses of tsto_mdo.ca
 baseline, wing panels and steering steps included), the baseline is re-run with that one
 key perturbed, and some figure of the run summary must change (or the run must fail where
 the baseline does not: the key then reached the model too). A key that is validated and
-then ignored fails this test. The only keys spared are listed below, each with its reason.
+then ignored fails this test; a key refused with a CaseError naming it (e.g. a VSPAERO mesh
+key while the back end is AVL) passes. The only keys spared are listed below, with reasons.
 """
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tsto_mdo.case import CaseConfig, load_case, with_overrides
+from tsto_mdo.case import CaseConfig, CaseError, load_case, with_overrides
 from tsto_mdo.drivers.run_case import run_case
 
 BASELINE = Path(__file__).resolve().parents[1] / "cases" / "baseline.toml"
@@ -186,7 +187,12 @@ def test_every_case_key_changes_the_model():
         key = tuple(sorted(context.items()))
         if key not in reference:
             reference[key] = _figures(with_overrides(base_config, context))
-        perturbed = _figures(with_overrides(base_config, {**context, path: new}))
+        try:
+            changed = with_overrides(base_config, {**context, path: new})
+        except CaseError as exc:  # refused with a clear error: the other alternative
+            assert path in str(exc), (path, str(exc))
+            continue
+        perturbed = _figures(changed)
         if not _differs(reference[key], perturbed):
             ignored.append(f"{path}: {value!r} -> {new!r}")
     assert not ignored, "case keys that change no model output:\n" + "\n".join(ignored)

@@ -57,3 +57,17 @@ def test_one_backend_instance_per_options():
     from tsto_mdo.aero.avl import AVLMesh
     assert get_backend("avl", mesh=AVLMesh()) is get_backend("avl", mesh=AVLMesh())
     assert get_backend("avl", mesh=AVLMesh()) is not get_backend("avl", mesh=AVLMesh(10, 20, 12, 4))
+
+
+def test_vspaero_options_come_from_the_case():
+    """The [aero] VSPAERO keys reach the back end's constructor (no solve needed)."""
+    pytest.importorskip("openvsp", reason="OpenVSP not installed (optional back end)")
+    from tsto_mdo.aero.subsonic import backend_options_from_case
+    config = with_overrides(load_case(CASES / "baseline.toml"),
+                            {"aero.backend": "vspaero", "aero.vsp_wing_spanwise": 30,
+                             "aero.vsp_wing_chordwise": 10, "aero.vsp_nose_chordwise": 6,
+                             "aero.vsp_wake_iterations": 5, "aero.friction_source": "vspaero",
+                             "aero.reference_altitude_m": 8000.0})
+    be = get_backend("vspaero", **backend_options_from_case(config.aero))
+    assert (be.mesh.wing_spanwise, be.mesh.wing_chordwise, be.mesh.nose_chordwise) == (30, 10, 6)
+    assert be.wake_iterations == 5 and be.friction == "vspaero" and be.reference_altitude_m == 8000.0

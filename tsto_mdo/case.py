@@ -326,6 +326,17 @@ class Aero:
     vlm_wing_spanwise: int = spec(16, lo=4, hi=100)
     vlm_body_chordwise: int = spec(12, lo=2, hi=60)
     vlm_body_spanwise: int = spec(4, lo=2, hi=30)
+    # VSPAERO lattice (backend = "vspaero"): panels per half-wing spanwise / chordwise and on
+    # the nose plate, wake-relaxation iterations (VSPAERO runs at least 3); defaults from its
+    # mesh study (tsto_mdo.aero.vsp_model.VSPMesh, tsto_mdo.aero.vspaero)
+    vsp_wing_spanwise: int = spec(24, lo=6, hi=100)
+    vsp_wing_chordwise: int = spec(12, lo=4, hi=50)
+    vsp_nose_chordwise: int = spec(8, lo=2, hi=50)
+    vsp_wake_iterations: int = spec(3, lo=3, hi=50)
+    # Subsonic friction drag C_D,f: "buildup" = the skin-friction component build-up (any back
+    # end); "vspaero" = VSPAERO's own viscous zero-lift drag of the wetted vehicle, the thesis's
+    # "default method of VSPAERO" (section 2.4.1; needs backend = "vspaero")
+    friction_source: Literal["buildup", "vspaero"] = spec("buildup")
     # Table grids (tables.py). No transonic correction: the table interpolates across M = 1.
     mach_subsonic: tuple[float, ...] = spec((0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95),
                                             lo=0.0, hi=0.99, min_items=2)
@@ -344,6 +355,17 @@ class Aero:
     wave_drag_area: Literal["mean", "max"] = spec("mean")
     # Wave drag frozen above this Mach (Mach independence; Eq. 2.48 crosses zero near M 12)
     wave_drag_mach_hold: float = spec(8.0, lo=1.5, hi=11.0)
+
+    def __post_init__(self):
+        # the other back end's keys would be validated and then ignored: refuse them
+        other = {"avl": "vsp_", "vspaero": "vlm_"}[self.backend]
+        for f in dataclasses.fields(self):
+            if f.name.startswith(other) and getattr(self, f.name) != f.default:
+                raise CaseError(f"aero.{f.name} = {getattr(self, f.name)!r} applies to the other "
+                                f"vortex-lattice back end; aero.backend is {self.backend!r}")
+        if self.friction_source == "vspaero" and self.backend != "vspaero":
+            raise CaseError("aero.friction_source = 'vspaero' needs aero.backend = 'vspaero' "
+                            "(allowed with 'avl': 'buildup')")
 
 
 @section

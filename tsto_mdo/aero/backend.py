@@ -12,6 +12,17 @@ from .polar import VortexLatticeBackend
 _INSTANCES: dict[tuple, VortexLatticeBackend] = {}
 
 
+def backend_unavailable(name: str) -> str | None:
+    """Why the back end ``name`` cannot run here (with what to install), or None."""
+    if name == "vspaero":
+        from .vspaero import VSPAeroUnavailable, check_install
+        try:
+            check_install()
+        except VSPAeroUnavailable as exc:
+            return str(exc)
+    return None
+
+
 def get_backend(name: str, **options) -> VortexLatticeBackend:
     """The back end called ``name`` ("avl" or "vspaero"); options go to its constructor.
 

@@ -157,7 +157,8 @@ def subsonic_coefficients(geom: AeroGeometry, mach, alpha_deg, *,
                           reynolds_per_m=None, roughness_m: float = fr.ROUGHNESS_SMOOTH_PAINT_M,
                           cd0_factor: float = 1.0, cdi_factor: float = 1.0,
                           include_base_drag: bool = True,
-                          backend_options: dict | None = None) -> SubsonicResult:
+                          backend_options: dict | None = None,
+                          friction_source: str = "buildup") -> SubsonicResult:
     """CL and CD tables for 0 <= M < 1 (thesis Eq. 2.33-2.45, Fig. 2.9).
 
     ``mach`` (nM,) in [0, 1), ``alpha_deg`` (nA,). Reynolds number: see the module
@@ -183,6 +184,10 @@ def subsonic_coefficients(geom: AeroGeometry, mach, alpha_deg, *,
     cl = polar.cl0[:, None] + polar.cl_alpha[:, None] * alpha[None, :]
     cdi_p = polar.k_induced[:, None] * cl**2
     cd_f, parts = friction_drag(geom, m, re, roughness_m)
+    if friction_source == "vspaero":  # VSPAERO's own CDo; the build-up's fuselage part stays
+        if "cd_friction" not in polar.info:  # the forebody drag of the base-drag estimate
+            raise ValueError("aero.friction_source = 'vspaero' needs the VSPAERO back end's friction")
+        cd_f = np.asarray(polar.info["cd_friction"], float)
     cd_b = base_drag_from_friction(geom, m, parts["fuselage"]) if include_base_drag \
         else np.zeros_like(m)
     cd0 = cd0_factor * (cd_f + cd_b)
@@ -221,11 +226,14 @@ def backend_options_from_case(aero_cfg) -> dict:
         from .avl import AVLMesh
         return {"mesh": AVLMesh(aero_cfg.vlm_wing_chordwise, aero_cfg.vlm_wing_spanwise,
                                 aero_cfg.vlm_body_chordwise, aero_cfg.vlm_body_spanwise)}
-    return {}
+    return {"wing_spanwise": aero_cfg.vsp_wing_spanwise, "wing_chordwise": aero_cfg.vsp_wing_chordwise,
+            "nose_chordwise": aero_cfg.vsp_nose_chordwise, "wake_iterations": aero_cfg.vsp_wake_iterations,
+            "friction": "vspaero" if aero_cfg.friction_source == "vspaero" else "project",
+            "reference_altitude_m": aero_cfg.reference_altitude_m}
 
 
 def subsonic_options_from_case(aero_cfg) -> dict:
     """Keyword arguments of :func:`subsonic_coefficients` that the case's ``[aero]`` table sets."""
     return {"backend": aero_cfg.backend, "backend_options": backend_options_from_case(aero_cfg),
             "altitude_m": aero_cfg.reference_altitude_m, "roughness_m": aero_cfg.surface_roughness_m,
-            "include_base_drag": aero_cfg.include_base_drag}
+            "include_base_drag": aero_cfg.include_base_drag, "friction_source": aero_cfg.friction_source}

@@ -43,7 +43,7 @@ from ..components.errors import raise_as_discipline
 from ..components.first_stage_trajectory import FirstStageTrajectoryComp
 from ..components.upper_stage_trajectory import UpperStageTrajectory
 from ..trajectory.upper_stage import steering_end_gamma, target_inclination
-from .vehicle import Vehicle, aero_only_input_defaults, vehicle_input_defaults
+from .vehicle import Vehicle, aero_only_input_defaults, require_aero_backend, vehicle_input_defaults
 
 # Model outputs the case may constrain: name -> (promoted path, units)
 CONSTRAINTS = {
@@ -157,6 +157,7 @@ class Mission(om.Group):
 
     def setup(self):
         c = self.options["config"]
+        require_aero_backend(c)
         m_sub, m_sup = mach_grids(c.aero)
         self.mach_grid = np.concatenate([m_sub, m_sup])
         self.alpha_grid = alpha_grid(c.aero)

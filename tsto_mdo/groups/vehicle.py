@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 import openmdao.api as om
 
-from ..case import CaseConfig
+from ..case import CaseConfig, CaseError
 from ..components.geometry import GeometryComp
 from ..components.mass import FirstStageMass, TakeoffMass, UpperStageMass
 from ..components.planform import PlanformComp
@@ -166,12 +166,22 @@ class VehicleAero(om.Group):
     def setup(self):
         from ..components.aero import AERO_INPUT_PROMOTES, AERO_OUTPUT_PROMOTES, Aerodynamics
         c = self.options["config"]
+        require_aero_backend(c)
         self.add_subsystem("vehicle", Vehicle(config=c), promotes=["*"])
         self.add_subsystem("aero", Aerodynamics(config_aero=c.aero, uncertainty=c.uncertainty,
                                                 n_panels=len(c.first_stage.wing.panels)),
                            promotes_inputs=AERO_INPUT_PROMOTES, promotes_outputs=AERO_OUTPUT_PROMOTES)
         for name, value, units in vehicle_input_defaults(c) + aero_only_input_defaults(c):
             self.set_input_defaults(name, value, units=units)
+
+
+def require_aero_backend(c: CaseConfig) -> None:
+    """A case whose vortex-lattice back end is not installed is a case-file error (exit 2)
+    found at set-up, not an analysis failure later."""
+    from ..aero.backend import backend_unavailable
+    reason = backend_unavailable(c.aero.backend)
+    if reason:
+        raise CaseError(f"aero.backend = {c.aero.backend!r}: {reason}")
 
 
 def aero_only_input_defaults(c: CaseConfig) -> list[tuple[str, object, str | None]]:
