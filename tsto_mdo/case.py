@@ -445,6 +445,46 @@ class CaseConfig:
     source: str = field(default="", metadata={"internal": True})
 
 
+# --------------------------------------------------------------------------- cross-key checks
+# Rules between the keys of one section, run once the section is built (each key's own
+# range is in its spec above). ``prefix`` is the section's key path.
+def check_mach_grids(subsonic, supersonic, prefix: str = "aero") -> None:
+    """The table's Mach grids (tsto_mdo.aero.tables): strictly increasing, subsonic below 1,
+    supersonic above 1 and reaching Mach 20 (the upper stage's and re-entry's range)."""
+    for key, grid in (("mach_subsonic", subsonic), ("mach_supersonic", supersonic)):
+        grid = [float(m) for m in grid]
+        bad = [i for i in range(1, len(grid)) if not grid[i] > grid[i - 1]]
+        if bad:
+            raise CaseError(f"{prefix}.{key} = {grid}: must be strictly increasing (entry [{bad[0]}] = "
+                            f"{grid[bad[0]]} follows {grid[bad[0] - 1]})")
+    if not float(subsonic[-1]) < 1.0:
+        raise CaseError(f"{prefix}.mach_subsonic: every Mach number must be below 1, got {float(subsonic[-1])}")
+    if not float(supersonic[0]) > 1.0:
+        raise CaseError(f"{prefix}.mach_supersonic: every Mach number must be above 1 (no transonic "
+                        f"model), got {float(supersonic[0])}")
+    if float(supersonic[-1]) < 20.0:
+        raise CaseError(f"{prefix}.mach_supersonic: must reach at least Mach 20, got {float(supersonic[-1])}")
+
+
+def _check_aero(aero, prefix: str) -> None:
+    check_mach_grids(aero.mach_subsonic, aero.mach_supersonic, prefix or "aero")
+
+
+# taper ratio (tip / root chord) of a trapezoidal panel: beyond 1 the panel widens outboard
+MAX_TAPER_RATIO = 1.0
+
+
+def _check_taper(panel, prefix: str) -> None:
+    taper = panel.tip_chord_m / panel.root_chord_m
+    if taper > MAX_TAPER_RATIO:
+        raise CaseError(f"{prefix}.tip_chord_m = {panel.tip_chord_m!r}: taper ratio tip / root chord "
+                        f"= {taper:.3g} (root_chord_m = {panel.root_chord_m!r}) outside the allowed "
+                        f"range [0, {MAX_TAPER_RATIO}]")
+
+
+_SECTION_CHECKS = {"Aero": _check_aero, "WingPanel": _check_taper, "VerticalTail": _check_taper}
+
+
 # --------------------------------------------------------------------------- loading
 def _merge(base: dict, over: dict) -> dict:
     """Tables merge key by key; everything else (arrays of tables included) replaces."""
@@ -461,12 +501,23 @@ def _read_raw(path: Path, chain: tuple[Path, ...] = ()) -> dict:
     path = path.resolve()
     if path in chain:
         raise CaseError(f"{path}: 'extends' cycle: " + " -> ".join(str(p) for p in chain + (path,)))
+    where = f" (extended from {chain[-1]})" if chain else ""
+    if path.is_dir():
+        raise CaseError(f"{path}{where} is a folder, not a case file (give a .toml file)")
     if not path.is_file():
-        where = f" (extended from {chain[-1]})" if chain else ""
         raise CaseError(f"case file not found: {path}{where}")
     try:
-        with path.open("rb") as fh:
-            raw = tomllib.load(fh)
+        data = path.read_bytes()
+    except OSError as exc:
+        raise CaseError(f"{path}{where}: cannot be read: {exc.strerror or exc}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[:exc.start].count(b"\n") + 1
+        raise CaseError(f"{path}{where}: not UTF-8 text (byte 0x{data[exc.start]:02x} on line {line}); "
+                        "TOML case files must be saved as UTF-8") from None
+    try:
+        raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise CaseError(f"{path}: not valid TOML: {exc}") from None
     parent = raw.pop("extends", None)
@@ -558,7 +609,11 @@ def _build(cls: type, raw: dict, prefix: str = "") -> Any:
             raise CaseError(f"missing required key '{path}'")
         elif dataclasses.is_dataclass(hints[name]) and f.default_factory is not dataclasses.MISSING:
             kwargs[name] = _build(hints[name], {}, path)  # defaults still validated
-    return cls(**kwargs)
+    obj = cls(**kwargs)
+    check = _SECTION_CHECKS.get(cls.__name__)
+    if check is not None:
+        check(obj, prefix)
+    return obj
 
 
 def load_case(source: str | Path | dict) -> CaseConfig:

@@ -1,6 +1,10 @@
 """The ``tsto`` command.
 
-Exit codes: 0 success, 2 bad case file (message on stderr), 1 analysis failure.
+Exit codes: 0 success; 2 bad input -- a case file, a command-line argument or an output
+folder (not creatable, not writable, or in use by another run) -- with a sentence naming it
+on stderr; 1 analysis failure (summary.json still written, with an ``error`` key);
+130 interrupted (Ctrl-C). Every command that writes an output folder holds its lock
+(:mod:`tsto_mdo.outdir`) from before the first file is written to the end.
 """
 from __future__ import annotations
 
@@ -9,22 +13,44 @@ import sys
 from pathlib import Path
 
 from .case import CaseError, load_case
+from .outdir import OutDirError, output_lock
 
 
 def _out_dir(args, config) -> Path:
     return Path(args.out) if args.out else Path("out") / config.case.name
 
 
+def _command_line(args) -> str:
+    return " ".join(["tsto", args.command, str(getattr(args, "case", "") or "")]).strip()
+
+
+def _load(args):
+    """The case of a command, refused (CaseError) if it needs what is not installed."""
+    config = load_case(args.case)
+    _check_backends(config)
+    return config
+
+
+def _check_backends(config) -> None:
+    """Optional back ends named by the case: refused before anything is built or written."""
+    if config.aero.backend == "vspaero":
+        import importlib.util
+        if importlib.util.find_spec("openvsp") is None:
+            from .aero.vspaero import INSTALL_HINT
+            raise CaseError(f"{config.source}: aero.backend = 'vspaero': {INSTALL_HINT}")
+
+
 def _single_case(driver_name: str):
     """A subcommand running one driver of tsto_mdo.drivers.run_case on one case."""
     def command(args) -> int:
-        from .drivers import run_case as drivers
-        config = load_case(args.case)
-        result = getattr(drivers, driver_name)(config, _out_dir(args, config))
+        config = _load(args)
+        with output_lock(_out_dir(args, config), _command_line(args)) as out:
+            from .drivers import run_case as drivers
+            result = getattr(drivers, driver_name)(config, out)
         print(result.report)
         print(f"\nsummary written to {result.summary_path}")
-        if result.error:  # run_case records an analysis failure instead of raising
-            print(f"error: {result.error}", file=sys.stderr)
+        if result.error:  # the driver records an analysis failure instead of raising
+            print(f"tsto: analysis failed: {result.error}", file=sys.stderr)
             return 1
         return 0
     return command
@@ -36,48 +62,64 @@ _cmd_aero = _single_case("run_aero")
 
 
 def _cmd_n2(args) -> int:
-    from .drivers.run_case import write_n2
-    config = load_case(args.case)
-    path = write_n2(config, _out_dir(args, config))
+    config = _load(args)
+    with output_lock(_out_dir(args, config), _command_line(args)) as out:
+        from .drivers.run_case import write_n2
+        path = write_n2(config, out)
     print(f"N2 diagram written to {path}")
     return 0
 
 
 def _cmd_optimize(args) -> int:
-    from .drivers.optimize import optimize
-    config = load_case(args.case)
-    result = optimize(config, _out_dir(args, config))
+    config = _load(args)
+    with output_lock(_out_dir(args, config), _command_line(args)) as out:
+        from .drivers.optimize import optimize
+        result = optimize(config, out)
     print(result.report)
     return 0 if result.success else 1
 
 
 def _cmd_doe(args) -> int:
-    from .drivers.doe import DoeError, report, run_doe
-    config = load_case(args.case)
+    if args.procs < 1:
+        raise _ArgError(f"--procs {args.procs}: needs 1 or more processes")
+    if args.limit is not None and args.limit < 0:
+        raise _ArgError(f"--limit {args.limit}: needs 0 or more cases")
+    if args.hostfile and not Path(args.hostfile).is_file():
+        raise _ArgError(f"--hostfile {args.hostfile}: no such file")
+    config = _load(args)
     out = Path(args.out) if args.out else Path("out") / config.case.name / "doe"
-    try:
+    from .drivers.doe import DoeError, report, run_doe
+    try:  # run_doe holds the folder's lock once the [doe] table is checked
         result = run_doe(config, out, procs=args.procs, fresh=args.fresh, hostfile=args.hostfile,
                          limit=args.limit, progress=not args.quiet)
     except DoeError as exc:
         print(f"tsto: bad [doe] table: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt as exc:
-        print(f"\ntsto: {exc}", file=sys.stderr)
-        return 130
     print(report(result))
     return 0
 
 
 def _cmd_reproduce(args) -> int:
-    from .drivers.reproduce import reproduce
-    try:
-        result = reproduce(studies_dir=args.studies, report_path=args.report, out_root=args.out,
-                           procs=args.procs, resume=args.resume)
-    except KeyboardInterrupt as exc:
-        print(f"\ntsto: {exc}", file=sys.stderr)
-        return 130
+    if args.procs < 1:
+        raise _ArgError(f"--procs {args.procs}: needs 1 or more processes")
+    if not Path(args.studies).is_dir():
+        raise _ArgError(f"--studies {args.studies}: no such folder")
+    report_dir = Path(args.report).parent
+    with output_lock(args.out, _command_line(args)), output_lock(report_dir, _command_line(args)):
+        from .drivers.doe import DoeError
+        from .drivers.reproduce import reproduce
+        try:
+            result = reproduce(studies_dir=args.studies, report_path=args.report, out_root=args.out,
+                               procs=args.procs, resume=args.resume)
+        except DoeError as exc:
+            print(f"tsto: bad [doe] table: {exc}", file=sys.stderr)
+            return 2
     print(result.summary)
     return 0
+
+
+class _ArgError(Exception):
+    """A command-line argument out of its range (exit 2)."""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -113,11 +155,25 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    args = build_parser().parse_args(argv)  # argparse itself exits 2 on a malformed command line
     try:
         return args.func(args)
     except CaseError as exc:
         print(f"tsto: bad case file: {exc}", file=sys.stderr)
+        return 2
+    except OutDirError as exc:
+        print(f"tsto: {exc}", file=sys.stderr)
+        return 2
+    except _ArgError as exc:
+        print(f"tsto {args.command}: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt as exc:
+        # the sweeps say how far they got; an interrupt anywhere else has no message
+        print(f"\ntsto: {str(exc) or 'interrupted (Ctrl-C)'}", file=sys.stderr)
+        return 130
+    except OSError as exc:  # a file the run writes or reads failed (disk full, removed folder...)
+        where = f" {exc.filename}" if exc.filename else ""
+        print(f"tsto: cannot access{where}: {exc.strerror or exc}", file=sys.stderr)
         return 2
     except Exception as exc:  # analysis failures: a readable reason, exit 1
         from openmdao.api import AnalysisError

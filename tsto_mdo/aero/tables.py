@@ -24,6 +24,7 @@ from collections import OrderedDict
 
 import numpy as np
 
+from ..case import check_mach_grids
 from .geometry import AeroGeometry, aero_geometry_from_case
 from .subsonic import DEFAULT_REFERENCE_ALTITUDE_M, reference_reynolds_per_m, subsonic_coefficients
 from .supersonic import supersonic_coefficients
@@ -49,14 +50,7 @@ def alpha_grid(config_aero) -> np.ndarray:
 def mach_grids(config_aero) -> tuple[np.ndarray, np.ndarray]:
     sub = np.asarray(config_aero.mach_subsonic, float)
     sup = np.asarray(config_aero.mach_supersonic, float)
-    for name, g in (("aero.mach_subsonic", sub), ("aero.mach_supersonic", sup)):
-        if np.any(np.diff(g) <= 0):
-            raise ValueError(f"{name} must be strictly increasing, got {list(g)}")
-    if sub[-1] >= 1.0 or sup[0] <= 1.0:
-        raise ValueError("aero.mach_subsonic must stay below 1 and aero.mach_supersonic above 1 "
-                         f"(got {sub[-1]} and {sup[0]})")
-    if sup[-1] < 20.0:
-        raise ValueError(f"aero.mach_supersonic must reach at least Mach 20, got {sup[-1]}")
+    check_mach_grids(sub, sup)  # the loader's rule, again for configs built in code
     return sub, sup
 
 

@@ -43,6 +43,7 @@ importable, OpenMDAO's own ``run_parallel=True`` distribution is used instead.
 """
 from __future__ import annotations
 
+import contextlib
 import csv
 import dataclasses
 import hashlib
@@ -64,6 +65,8 @@ import numpy as np
 
 from ..case import CaseConfig, CaseError, load_case, to_dict, with_overrides
 from ..groups.mission import DESIGN_VARIABLES
+from ..outdir import atomic_write, atomic_write_text, output_lock
+from . import doe_worker
 
 
 class DoeError(ValueError):
@@ -327,11 +330,65 @@ def _referenced_files(doe, study_dir: Path, rows: list[list]) -> dict[str, str]:
     return out
 
 
+def _lookup(config, dotted: str):
+    """The value of a dotted case key in a config (AttributeError/IndexError if none)."""
+    node: Any = config
+    for part in dotted.replace("]", "").replace("[", ".").split("."):
+        node = node[int(part)] if part.isdigit() else getattr(node, part)
+    return node
+
+
+def _check_factor_keys(config: CaseConfig, rows: list[list]) -> None:
+    """Every factor against the case schema before any case runs (else a DoeError, exit 2).
+
+    A factor must name an existing scalar key (a panel or steering step the case has) and
+    its values must be numbers (whole numbers for an integer key). Values outside a key's
+    range are left to each case, which then fails with the loader's message.
+    """
+    doe, study_dir = config.doe, _study_dir(config)
+    bases = {"": config}
+    for i, f in enumerate(doe.factors):
+        if f.name == "case_file":  # the other factors apply to each referenced file
+            bases = {}
+            for v in dict.fromkeys(row[i] for row in rows):
+                try:
+                    bases[f" (in case file {v})"] = load_case(study_dir / str(v))
+                except CaseError as exc:
+                    raise DoeError(f"doe.factors[{i}] (case_file) = {v!r}: {exc}") from None
+    for i, f in enumerate(doe.factors):
+        if f.name in DERIVED or f.name in CATEGORICAL:
+            continue
+        where = f"doe.factors[{i}].name = {f.name!r}"
+        for suffix, base in bases.items():
+            try:
+                current = _lookup(base, f.name)
+            except (AttributeError, IndexError, ValueError):
+                try:  # the loader's message: the nearest valid key, or the entries the case has
+                    with_overrides(base, {f.name: 0.0})
+                    reason = "not a case key"
+                except CaseError as exc:
+                    reason = str(exc)
+                raise DoeError(f"{where}{suffix}: {reason}") from None
+            if isinstance(current, (tuple, list)) or dataclasses.is_dataclass(current):
+                raise DoeError(f"{where}{suffix}: names a table or an array; a factor is one number "
+                               "(e.g. first_stage.wing.panels[0].span_m)")
+            if isinstance(current, str) and current not in ("sso", "none"):
+                raise DoeError(f"{where}{suffix}: a text key ({current!r}); a factor is a number, "
+                               "or one of the categorical factors " + ", ".join(CATEGORICAL))
+        for row in rows:
+            v = row[i]
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise DoeError(f"doe.factors[{i}] ({f.name}): value {v!r} is not a number")
+            if isinstance(current, int) and not isinstance(current, bool) and not float(v).is_integer():
+                raise DoeError(f"doe.factors[{i}] ({f.name}): value {v!r}: the key takes whole numbers")
+
+
 def make_plan(config: CaseConfig) -> list[PlannedCase]:
     """Every case of the config's [doe] table, in generator order, with its stable id."""
     doe = config.doe
     _check_factors(doe)
     rows = _generated_rows(doe)
+    _check_factor_keys(config, rows)
     study_dir = _study_dir(config)
     base = config_hash(config)
     files = _referenced_files(doe, study_dir, rows)
@@ -449,10 +506,8 @@ def _positive(name, v):
 
 
 def _as_case_value(config, dotted: str, value: float):
-    node: Any = config
     try:
-        for part in dotted.replace("]", "").replace("[", ".").split("."):
-            node = node[int(part)] if part.isdigit() else getattr(node, part)
+        node = _lookup(config, dotted)
     except (AttributeError, IndexError):
         return value  # unknown key: the loader reports it with the nearest valid key
     if isinstance(node, bool):
@@ -563,9 +618,7 @@ def run_group(cases: list[ResolvedCase], sql_path: Path, *, comm=None, parallel:
 
 
 def _write_json_atomic(path: Path, data) -> None:
-    tmp = path.with_name(path.name + f".tmp{os.getpid()}")
-    tmp.write_text(json.dumps(data, indent=1))
-    os.replace(tmp, path)
+    atomic_write_text(path, json.dumps(data, indent=1))
 
 
 def run_cases(config: CaseConfig, planned: list[PlannedCase], records: Path, attempt: str, *,
@@ -832,14 +885,12 @@ def write_csv(result: DoeResult, path: Path) -> Path:
     factor_cols = list(result.plan[0].factors) if result.plan else []
     out_cols = list(result.outputs) + [k for k in OUTPUTS if k not in result.outputs]
     cols = ["case_id", "label", *factor_cols, "status", "message", *out_cols]
-    tmp = path.with_name(path.name + ".tmp")
-    with tmp.open("w", newline="") as fh:
+    with atomic_write(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=cols, extrasaction="ignore")
         w.writeheader()
         for row in result.rows():
             w.writerow({k: ("" if isinstance(v, float) and math.isnan(v) else
                             (repr(v) if isinstance(v, float) else v)) for k, v in row.items()})
-    os.replace(tmp, path)
     return path
 
 
@@ -891,11 +942,60 @@ def run_doe(path_or_config, out_dir: str | Path, *, procs: int = 1, fresh: bool 
     ``limit``: run at most that many of the pending cases (then stop as an interrupted
     sweep would). ``fresh``: discard earlier records first.
     """
+    t0 = time.perf_counter()
     config = path_or_config if isinstance(path_or_config, CaseConfig) else load_case(path_or_config)
     outputs = check_outputs(config.doe.outputs)
-    t0 = time.perf_counter()
     plan = make_plan(config)
     out = Path(out_dir)
+    # one sweep per folder at a time (OutDirBusy otherwise); ranks an earlier, killed
+    # launcher left running are stopped before the records are read
+    with output_lock(out, f"tsto doe {config.source or config.case.name}"):
+        stop_orphans(out)
+        return _sweep(config, plan, outputs, out, t0, procs=procs, fresh=fresh, hostfile=hostfile,
+                      limit=limit, progress=progress, plots=plots, mpirun_args=mpirun_args)
+
+
+def stop_orphans(out: Path, grace_s: float = 10.0) -> list[int]:
+    """Stop the MPI ranks of earlier sweeps of ``out`` and remove their stale files.
+
+    Called with the folder's lock held, so the launcher of every earlier attempt is gone;
+    its ranks (``worker-*.json``, written by each rank) may survive it if it was killed
+    with ``kill -9``. They get SIGTERM, then SIGKILL after ``grace_s``, so that no case is
+    computed twice. Returns the pids stopped.
+    """
+    alive = []
+    for f in out.glob("worker-*.json"):
+        try:
+            info = json.loads(f.read_text())
+        except (OSError, ValueError):
+            info = {}
+        if info and doe_worker.is_running(info):
+            alive.append(info)
+        elif info and info.get("host") != doe_worker.hostname():
+            print(f"tsto doe: warning: rank pid {info.get('pid')} of an earlier sweep of {out} ran on "
+                  f"{info.get('host')} and cannot be checked from here", file=sys.stderr)
+    for info in alive:
+        with contextlib.suppress(OSError):
+            os.kill(info["pid"], signal.SIGTERM)
+    deadline = time.monotonic() + grace_s
+    while any(doe_worker.is_running(i) for i in alive) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    for info in alive:
+        if doe_worker.is_running(info):
+            with contextlib.suppress(OSError):
+                os.kill(info["pid"], signal.SIGKILL)
+    if alive:
+        print(f"tsto doe: stopped {len(alive)} rank(s) of an earlier sweep of {out} left running "
+              f"(pid {', '.join(str(i['pid']) for i in alive)})", file=sys.stderr)
+    # their job files, failure lists and half-written temporary files are stale now
+    for pattern in ("worker-*.json", "pending-*.json", "setup-failures-*.json", ".*.tmp", "records/.*.tmp"):
+        for f in out.glob(pattern):
+            f.unlink(missing_ok=True)
+    return [i["pid"] for i in alive]
+
+
+def _sweep(config, plan, outputs, out: Path, t0: float, *, procs, fresh, hostfile, limit, progress,
+           plots, mpirun_args) -> DoeResult:
     records = out / "records"
     if fresh and records.exists():
         shutil.rmtree(records)
@@ -943,10 +1043,13 @@ def _run_mpi(config, out: Path, pending, attempt, procs, hostfile, mpirun_args, 
     job = out / f"pending-{attempt}.json"
     _write_json_atomic(job, {"source": config.source, "attempt": attempt,
                              "raw_config": to_dict(config) if not config.source else None,
-                             "cases": [dataclasses.asdict(p) for p in pending]})
+                             "cases": [dataclasses.asdict(p) for p in pending],
+                             # each rank exits when this process is gone (doe_worker.watch_parent)
+                             "parent": doe_worker.process_info(os.getpid())})
     cmd = _mpirun_command(procs, hostfile, tuple(mpirun_args)) + [
         sys.executable, "-m", "tsto_mdo.drivers.doe_worker", str(out), attempt]
-    proc = subprocess.Popen(cmd, env=mpi_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    proc = subprocess.Popen(cmd, env=mpi_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            preexec_fn=doe_worker.die_with_parent(os.getpid()))
     log = out / f"mpirun-{attempt}.log"
     try:
         import threading

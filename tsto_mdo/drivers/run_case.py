@@ -55,16 +55,29 @@ def vehicle_report(summary: dict) -> str:
     return "\n\n".join(parts)
 
 
+def _failure(exc: Exception) -> str:
+    """The reason of an analysis failure (a solver's non-convergence names its type)."""
+    import openmdao.api as om
+    return str(exc) if isinstance(exc, om.AnalysisError) else f"{type(exc).__name__}: {exc}"
+
+
 def run_vehicle(path_or_config, out_dir: str | Path | None = None) -> Result:
     """The vehicle model alone (propulsion, geometry, mass loop): the Contract 2 vehicle keys."""
     from ..groups.vehicle import build_vehicle_problem, vehicle_summary
+    import openmdao.api as om
     config = _config(path_or_config)
     t0 = time.perf_counter()
     prob = build_vehicle_problem(config)
-    prob.run_model()
+    error = None
+    try:
+        prob.run_model()
+    except (om.AnalysisError, RuntimeError) as exc:  # as run_case: recorded, not raised
+        error = _failure(exc)
     summary = {**vehicle_summary(prob, config), "case": config.case.name}
     summary.setdefault("timing_s", {})["vehicle"] = time.perf_counter() - t0
-    result = Result(summary=summary, report=vehicle_report(summary), problem=prob)
+    if error:
+        summary["error"] = error
+    result = Result(summary=summary, report=vehicle_report(summary), problem=prob, error=error)
     if out_dir is not None:
         result.summary_path = write_summary(summary, out_dir)
     return result
@@ -73,12 +86,23 @@ def run_vehicle(path_or_config, out_dir: str | Path | None = None) -> Result:
 def run_aero(path_or_config, out_dir: str | Path | None = None) -> Result:
     """The aerodynamic tables of a case: CSV, polar plots, the Contract 2 aero keys."""
     from .aero_tables import aero_for_case
+    import openmdao.api as om
+    from ..case import CaseError
     config = _config(path_or_config)
     t0 = time.perf_counter()
-    table, summary_aero, report = aero_for_case(config, out_dir)
+    try:
+        table, summary_aero, report = aero_for_case(config, out_dir)
+        error = None
+    except CaseError:
+        raise
+    except (om.AnalysisError, RuntimeError, ValueError) as exc:  # e.g. a geometry with no exposed wing
+        table, summary_aero, error = None, {}, _failure(exc)
+        report = f"tsto-mdo aero: {config.case.name}: the tables could not be built"
     summary = {"case": config.case.name, "aero": summary_aero,
                "timing_s": {"aero": time.perf_counter() - t0}}
-    result = Result(summary=summary, report=report, extra={"table": table})
+    if error:
+        summary["error"] = error
+    result = Result(summary=summary, report=report, extra={"table": table}, error=error)
     if out_dir is not None:
         result.summary_path = write_summary(summary, out_dir)
     return result
@@ -103,10 +127,8 @@ def run_case(path_or_config, out_dir: str | Path | None = None, *, plots: bool =
     error = None
     try:
         prob.run_model()
-    except om.AnalysisError as exc:
-        error = str(exc)
-    except RuntimeError as exc:  # solver non-convergence (err_on_non_converge)
-        error = f"{type(exc).__name__}: {exc}"
+    except (om.AnalysisError, RuntimeError) as exc:
+        error = _failure(exc)
     wall = time.perf_counter() - t0
     summary = mission_summary(prob, config, error=error, wall_time=wall)
     if record is not None:

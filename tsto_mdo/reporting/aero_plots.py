@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from ..aero.table import AeroTable
+from ..outdir import atomic_write
 
 DEFAULT_PLOT_MACH = (0.3, 0.8, 1.2, 2.0, 4.0, 6.0, 10.0)
 
@@ -89,7 +90,7 @@ def write_aero_csv(table: AeroTable, directory, prefix: str = "aero") -> list[Pa
     out = []
     for name, arr in (("cl", table.cl), ("cd", table.cd)):
         p = directory / f"{prefix}_{name}.csv"
-        with p.open("w", newline="") as fh:
+        with atomic_write(p, "w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(["mach \\ alpha_deg"] + [f"{x:g}" for x in table.alpha_deg])
             for m, row in zip(table.mach, arr):
@@ -101,7 +102,7 @@ def write_aero_csv(table: AeroTable, directory, prefix: str = "aero") -> list[Pa
         if key in table.extra and np.shape(table.extra[key]) == table.mach.shape:
             cols[key] = np.asarray(table.extra[key])
     p = directory / f"{prefix}_mach.csv"
-    with p.open("w", newline="") as fh:
+    with atomic_write(p, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["mach"] + list(cols))
         for i, m in enumerate(table.mach):

@@ -8,6 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from ..outdir import atomic_write_text
+
 
 def _plain(value: Any) -> Any:
     """numpy scalars/arrays -> JSON-able Python values; NaN/inf -> None."""
@@ -43,7 +45,7 @@ def write_summary(summary: dict, out_dir: str | Path) -> Path:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "summary.json"
-    path.write_text(json.dumps(_plain(summary), indent=2) + "\n")
+    atomic_write_text(path, json.dumps(_plain(summary), indent=2) + "\n")  # readers never see half
     return path
 
 
