@@ -1,0 +1,383 @@
+"""Bad input and concurrent use (issue 15): every bad input a sentence with exit 2 and no
+traceback, one writer per output folder, atomic summary/CSV files, no stale sweep files."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from tsto_mdo import outdir
+from tsto_mdo.case import CaseError, load_case
+from tsto_mdo.cli import main as cli_main
+from tsto_mdo.outdir import LOCK_NAME, OutDirBusy, OutDirError, atomic_write, atomic_write_text, output_lock
+
+ROOT = Path(__file__).resolve().parents[1]
+BASELINE = ROOT / "cases" / "baseline.toml"
+IS_ROOT = hasattr(os, "geteuid") and os.geteuid() == 0
+COMMANDS = ("run", "doe", "optimize", "aero", "vehicle", "n2")
+
+
+def tsto(*args, cwd=None, timeout=300) -> subprocess.CompletedProcess:
+    """The real entry point, as a user runs it."""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+    return subprocess.run([sys.executable, "-m", "tsto_mdo.cli", *map(str, args)], capture_output=True,
+                          text=True, timeout=timeout, env=env, cwd=cwd)
+
+
+def _case(tmp_path: Path, name: str, text: str) -> Path:
+    path = tmp_path / f"{name}.toml"
+    path.write_text(f'extends = "{BASELINE.as_posix()}"\n[case]\nname = "{name}"\n' + text)
+    return path
+
+
+ONE_CASE_DOE = """
+[doe]
+generator = "list"
+[[doe.factors]]
+name = "trajectory.staging_flight_path_angle_deg"
+[[doe.cases]]
+values = [70.0]
+"""
+
+
+def _doe(factor: str, value: str) -> str:
+    return f'[doe]\ngenerator = "list"\n[[doe.factors]]\nname = "{factor}"\n[[doe.cases]]\nvalues = [{value}]\n'
+
+
+PANEL = "[[first_stage.wing.panels]]\nroot_chord_m = {root}\ntip_chord_m = {tip}\nspan_m = {span}\nle_sweep_deg = 45\n"
+
+# (id, case-file text (extends the baseline), command, phrases the message must hold)
+BAD_CASES = [
+    ("mach_subsonic_decreasing", "[aero]\nmach_subsonic = [0.9, 0.3, 0.3, 0.1]\n", "aero",
+     ["aero.mach_subsonic", "strictly increasing"]),
+    ("mach_supersonic_repeated", "[aero]\nmach_supersonic = [2.0, 2.0]\n", "run",
+     ["aero.mach_supersonic", "strictly increasing"]),
+    ("mach_supersonic_short", "[aero]\nmach_supersonic = [1.5, 2.0, 10.0]\n", "aero",
+     ["aero.mach_supersonic", "Mach 20"]),
+    ("taper_ratio", PANEL.format(root=1.0, tip=20.0, span=11.35), "vehicle",
+     ["first_stage.wing.panels[0].tip_chord_m", "taper ratio", "[0, 1.0]"]),
+    ("tail_taper_ratio", "[first_stage.vertical_tail]\nroot_chord_m = 1.0\ntip_chord_m = 3.0\n", "run",
+     ["first_stage.vertical_tail.tip_chord_m", "taper ratio"]),
+    ("doe_unknown_key", _doe("first_stage.propelant_mass_kg", "30000.0"), "doe",
+     ["doe.factors[0]", "first_stage.propelant_mass_kg", "did you mean 'propellant_mass_kg'"]),
+    ("doe_missing_panel", _doe("first_stage.wing.panels[5].span_m", "10.0"), "doe",
+     ["doe.factors[0]", "panels[5]", "out of range"]),
+    ("doe_wrong_type", _doe("first_stage.engine.count", '"two"'), "doe",
+     ["doe.factors[0]", "first_stage.engine.count", "not a number"]),
+    ("doe_fractional_integer", _doe("first_stage.engine.count", "2.5"), "doe",
+     ["first_stage.engine.count", "whole numbers"]),
+    ("doe_table_key", _doe("first_stage.engine", "1.0"), "doe",
+     ["first_stage.engine", "a table"]),
+]
+
+
+@pytest.mark.parametrize("name,text,command,phrases", BAD_CASES, ids=[c[0] for c in BAD_CASES])
+def test_bad_case_corpus_exit_2_with_a_sentence(tmp_path, name, text, command, phrases):
+    out = tmp_path / "out"
+    proc = tsto(command, _case(tmp_path, name, text), "--out", out)
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr
+    for phrase in phrases:
+        assert phrase in proc.stderr
+    assert not (out / "summary.json").exists()  # refused before anything ran
+
+
+def test_non_utf8_case_files_name_the_file(tmp_path):
+    latin = tmp_path / "latin1.toml"
+    latin.write_bytes(f'extends = "{BASELINE.as_posix()}"\n[case]\nname = "caf'.encode() + b'\xe9"\n')
+    proc = tsto("run", latin, "--out", tmp_path / "o1")
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert "latin1.toml" in proc.stderr and "not UTF-8" in proc.stderr and "line 3" in proc.stderr
+    # the same in a file the case extends: both files are named
+    parent = tmp_path / "parent.toml"
+    parent.write_bytes(b'[case]\nname = "x\xff"\n')
+    child = tmp_path / "child.toml"
+    child.write_text('extends = "parent.toml"\n')
+    proc = tsto("vehicle", child, "--out", tmp_path / "o2")
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert "parent.toml (extended from" in proc.stderr and "child.toml" in proc.stderr
+    assert not (tmp_path / "o1").exists() and not (tmp_path / "o2").exists()
+
+
+def test_unreadable_case_file_names_the_file(tmp_path, monkeypatch, capsys):
+    case = _case(tmp_path, "locked", "")
+    real = Path.read_bytes
+
+    def denied(self):
+        if self.name == "locked.toml":
+            raise PermissionError(13, "Permission denied", str(self))
+        return real(self)
+
+    monkeypatch.setattr(Path, "read_bytes", denied)  # root reads a chmod 000 file anyway
+    assert cli_main(["run", str(case), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "locked.toml: cannot be read: Permission denied" in err
+
+
+@pytest.mark.skipif(IS_ROOT, reason="root reads a chmod 000 file")
+def test_unreadable_case_file_through_the_entry_point(tmp_path):
+    case = _case(tmp_path, "locked", "")
+    case.chmod(0)
+    proc = tsto("run", case, "--out", tmp_path / "o")
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr and "cannot be read" in proc.stderr
+
+
+def test_folder_given_as_case_file(tmp_path):
+    proc = tsto("run", tmp_path, "--out", tmp_path / "o")
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert f"{tmp_path.resolve()} is a folder, not a case file" in proc.stderr
+
+
+def test_vspaero_without_openvsp_refused_before_anything_is_written(tmp_path, monkeypatch, capsys):
+    import importlib.util
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "openvsp" else real(name, *a))
+    case = _case(tmp_path, "vsp", '[aero]\nbackend = "vspaero"\n')
+    for command in ("aero", "run"):
+        assert cli_main([command, str(case), "--out", str(tmp_path / command)]) == 2
+        err = capsys.readouterr().err
+        assert "aero.backend = 'vspaero'" in err and "openvsp.org" in err
+        assert not (tmp_path / command).exists()
+
+
+# ------------------------------------------------------------------ bad --out, every command
+def _source(tmp_path: Path, command: str) -> Path:
+    if command == "doe":
+        return _case(tmp_path, "one", ONE_CASE_DOE)
+    return ROOT / "cases" / ("optimize_baseline.toml" if command == "optimize" else "baseline.toml")
+
+
+def _bad_outs(tmp_path: Path) -> dict[str, tuple[Path, str]]:
+    """--out values that cannot be used: path -> phrase of the message."""
+    a_file = tmp_path / "a_file"
+    a_file.write_text("x")
+    outs = {"existing_file": (a_file, "is an existing file, not a folder"),
+            "under_a_file": (a_file / "sub", "a part of the path is a file")}
+    if Path("/sys/kernel").is_dir():  # sysfs: a read-only file system, even for root
+        outs["sys_new"] = (Path("/sys/kernel/tsto-out"), "cannot be created")
+        outs["sys_existing"] = (Path("/sys/kernel"), "is not writable")
+    if not IS_ROOT:
+        ro = tmp_path / "read_only"
+        ro.mkdir()
+        ro.chmod(0o555)
+        outs["read_only"] = (ro, "is not writable")
+    return outs
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_bad_out_folder_exit_2_for_every_command(tmp_path, command):
+    for kind, (out, phrase) in _bad_outs(tmp_path).items():
+        proc = tsto(command, _source(tmp_path, command), "--out", out)
+        assert proc.returncode == 2, (kind, proc.stderr[-2000:])
+        assert "Traceback" not in proc.stderr, kind
+        assert f"output folder {out}" in proc.stderr and phrase in proc.stderr, (kind, proc.stderr)
+
+
+def test_bad_reproduce_arguments(tmp_path):
+    a_file = tmp_path / "a_file"
+    a_file.write_text("x")
+    proc = tsto("reproduce", "--out", a_file / "x", "--studies", ROOT / "cases" / "studies",
+                "--report", tmp_path / "r" / "report.md")
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr and f"output folder {a_file / 'x'}" in proc.stderr
+    proc = tsto("reproduce", "--studies", tmp_path / "none", "--out", tmp_path / "o")
+    assert proc.returncode == 2 and "--studies" in proc.stderr and "no such folder" in proc.stderr
+    proc = tsto("doe", _case(tmp_path, "one", ONE_CASE_DOE), "--procs", "0", "--out", tmp_path / "o")
+    assert proc.returncode == 2 and "--procs 0" in proc.stderr and "Traceback" not in proc.stderr
+
+
+# ------------------------------------------------------------------ analysis failures: exit 1 + summary
+def test_aero_on_a_span_too_small_is_an_analysis_failure_with_summary(tmp_path):
+    out = tmp_path / "out"
+    proc = tsto("aero", _case(tmp_path, "tiny", PANEL.format(root=5.72, tip=1.45, span=0.001)), "--out", out)
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr
+    assert "no exposed wing" in proc.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert "no exposed wing" in summary["error"] and summary["case"] == "tiny"
+
+
+def test_interrupt_without_a_message_says_so(monkeypatch, capsys):
+    """Ctrl-C outside a sweep's own handler (e.g. while its plots are drawn) says so."""
+    import tsto_mdo.cli as cli
+
+    def interrupted(args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "_load", interrupted)
+    assert cli_main(["vehicle", str(BASELINE)]) == 130
+    assert capsys.readouterr().err.strip() == "tsto: interrupted (Ctrl-C)"
+
+
+# ------------------------------------------------------------------ the output-folder lock
+HOLD = """
+import sys, time
+from tsto_mdo.outdir import acquire
+acquire(sys.argv[1], "holder")
+print("held", flush=True)
+time.sleep(120)
+"""
+
+
+def _holder(folder: Path) -> subprocess.Popen:
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.Popen([sys.executable, "-c", HOLD, str(folder)], stdout=subprocess.PIPE, text=True, env=env)
+    assert proc.stdout.readline().strip() == "held"
+    return proc
+
+
+def test_second_writer_refused_with_the_holders_pid(tmp_path):
+    out = tmp_path / "out"
+    holder = _holder(out)
+    try:
+        with pytest.raises(OutDirBusy, match=f"output folder {out} is in use by pid {holder.pid}"):
+            outdir.acquire(out)
+        proc = tsto("vehicle", BASELINE, "--out", out)
+        assert proc.returncode == 2 and "Traceback" not in proc.stderr
+        assert f"output folder {out} is in use by pid {holder.pid}" in proc.stderr
+        assert not (out / "summary.json").exists()
+    finally:
+        holder.kill()
+        holder.wait()
+
+
+def test_second_doe_on_the_same_folder_refused(tmp_path):
+    from tsto_mdo.drivers.doe import run_doe
+    out = tmp_path / "doe"
+    holder = _holder(out)
+    try:
+        with pytest.raises(OutDirBusy, match=f"in use by pid {holder.pid}"):
+            run_doe(_case(tmp_path, "one", ONE_CASE_DOE), out, progress=False, plots=False)
+        assert not (out / "records").exists()
+    finally:
+        holder.kill()
+        holder.wait()
+
+
+def test_stale_lock_of_a_killed_process_is_taken_over(tmp_path):
+    out = tmp_path / "out"
+    holder = _holder(out)
+    holder.send_signal(signal.SIGKILL)  # no clean-up: the lock file stays, naming a dead pid
+    holder.wait()
+    assert json.loads((out / LOCK_NAME).read_text())["pid"] == holder.pid
+    with output_lock(out, "test") as path:
+        assert json.loads((path / LOCK_NAME).read_text())["pid"] == os.getpid()
+    assert not (out / LOCK_NAME).exists()  # released: removed
+    # a lock file naming a pid that does not run (copied folder, crash) is no lock either
+    (out / LOCK_NAME).write_text(json.dumps({"pid": 999999, "host": "elsewhere", "command": "tsto run"}))
+    proc = tsto("vehicle", BASELINE, "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads((out / "summary.json").read_text())["case"] == "baseline"
+
+
+def test_lock_is_reentrant_within_a_process(tmp_path):
+    out = tmp_path / "out"
+    with output_lock(out):
+        with output_lock(out):  # e.g. a command holding the folder calls run_doe on it
+            assert outdir.holds(out)
+        assert outdir.holds(out) and (out / LOCK_NAME).exists()
+    assert not outdir.holds(out)
+
+
+def test_two_concurrent_runs_one_refused_the_other_complete(tmp_path):
+    """The issue's `( tsto run X & tsto run X & wait )`: the second gets exit 2 naming the first;
+    the first completes with a readable summary."""
+    out = tmp_path / "out"
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    first = subprocess.Popen([sys.executable, "-m", "tsto_mdo.cli", "vehicle", str(BASELINE), "--out", str(out)],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    for _ in range(600):  # until the first holds the folder
+        if outdir.read_holder(out).get("pid") == first.pid or first.poll() is not None:
+            break
+        time.sleep(0.05)
+    second = tsto("vehicle", BASELINE, "--out", out)
+    _stdout, err = first.communicate(timeout=300)
+    assert first.returncode == 0, err
+    assert second.returncode == 2 and "Traceback" not in second.stderr
+    assert f"is in use by pid {first.pid}" in second.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["first_stage"]["total_mass_kg"] > summary["upper_stage"]["total_mass_kg"] > 0
+
+
+# ------------------------------------------------------------------ atomic writes
+def test_atomic_write_replaces_whole_or_not_at_all(tmp_path):
+    path = tmp_path / "summary.json"
+    path.write_text("old")
+    inode = path.stat().st_ino
+    with atomic_write(path) as fh:
+        fh.write("new, half")
+        assert path.read_text() == "old"  # a reader meanwhile sees the old file whole
+        fh.write(" and the rest")
+    assert path.read_text() == "new, half and the rest"
+    assert path.stat().st_ino != inode  # renamed over, not rewritten in place
+    with pytest.raises(RuntimeError):
+        with atomic_write(path) as fh:
+            fh.write("broken")
+            raise RuntimeError("the writer fails half way")
+    assert path.read_text() == "new, half and the rest"
+    assert [p.name for p in tmp_path.iterdir()] == ["summary.json"]  # no temporary left
+    atomic_write_text(path, "third")
+    assert path.read_text() == "third" and oct(path.stat().st_mode & 0o777) != oct(0o600)
+
+
+def test_summary_and_csv_writers_are_atomic(tmp_path, monkeypatch):
+    from tsto_mdo.reporting import summary as summary_mod
+    from tsto_mdo.reporting.summary import write_summary
+    path = write_summary({"case": "a", "x": 1.0}, tmp_path)
+    inode = path.stat().st_ino
+    write_summary({"case": "b", "x": 2.0}, tmp_path)
+    assert json.loads(path.read_text()) == {"case": "b", "x": 2.0} and path.stat().st_ino != inode
+    # a failure while writing keeps the previous summary
+    monkeypatch.setattr(summary_mod, "atomic_write_text", _failing_writer)
+    with pytest.raises(OSError):
+        write_summary({"case": "c"}, tmp_path)
+    assert json.loads(path.read_text())["case"] == "b"
+
+
+def _failing_writer(path, text):
+    with atomic_write(path) as fh:
+        fh.write(text[:5])
+        raise OSError(28, "No space left on device", str(path))
+
+
+def test_write_error_mid_run_is_exit_2_with_the_path(tmp_path, monkeypatch, capsys):
+    from tsto_mdo.reporting import summary as summary_mod
+    monkeypatch.setattr(summary_mod, "atomic_write_text", _failing_writer)
+    assert cli_main(["vehicle", str(BASELINE), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "No space left on device" in err and str(tmp_path / "o" / "summary.json") in err
+
+
+# ------------------------------------------------------------------ stale sweep files
+def test_sweep_stops_orphaned_ranks_and_removes_stale_files(tmp_path):
+    """What a killed `tsto doe --procs N` leaves (job file, rank registrations, ranks still
+    running) is cleaned up by the next sweep of the folder before it reads the records."""
+    from tsto_mdo.drivers import doe_worker
+    from tsto_mdo.drivers.doe import stop_orphans
+    out = tmp_path / "doe"
+    out.mkdir()
+    orphan = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(120)"])
+    try:
+        (out / "worker-20260101T000000-1-abc-r0.json").write_text(json.dumps(doe_worker.process_info(orphan.pid)))
+        (out / "worker-20260101T000000-1-abc-r1.json").write_text(json.dumps({"pid": 999999, "host": doe_worker.hostname()}))
+        (out / "pending-20260101T000000-1-abc.json").write_text("{}")
+        (out / "setup-failures-20260101T000000-1-abc-r0.json").write_text("{}")
+        with output_lock(out):
+            stopped = stop_orphans(out, grace_s=5.0)
+        assert stopped == [orphan.pid]
+        assert orphan.wait(timeout=10) == -signal.SIGTERM
+        left = sorted(p.name for p in out.iterdir())
+        assert left == [], left
+    finally:
+        orphan.kill()
+        orphan.wait()
+
+
+def test_outdir_error_types():
+    assert issubclass(OutDirBusy, OutDirError)
+    with pytest.raises(CaseError, match="is a folder, not a case file"):
+        load_case(ROOT / "cases")
