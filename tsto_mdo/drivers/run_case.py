@@ -55,10 +55,15 @@ def vehicle_report(summary: dict) -> str:
     return "\n\n".join(parts)
 
 
-def _failure(exc: Exception) -> str:
-    """The reason of an analysis failure (a solver's non-convergence names its type)."""
+def _failure(exc: Exception, prob=None) -> str:
+    """The reason of an analysis failure (a solver's non-convergence names its type; the
+    mass loop's says which mass grows)."""
     import openmdao.api as om
-    return str(exc) if isinstance(exc, om.AnalysisError) else f"{type(exc).__name__}: {exc}"
+    msg = str(exc) if isinstance(exc, om.AnalysisError) else f"{type(exc).__name__}: {exc}"
+    if prob is not None and "mass_loop' failed to converge" in msg:
+        from ..groups.vehicle import mass_loop_divergence
+        msg = f"{msg.rstrip('.')}; {mass_loop_divergence(prob)}"
+    return msg
 
 
 def run_vehicle(path_or_config, out_dir: str | Path | None = None) -> Result:
@@ -72,7 +77,7 @@ def run_vehicle(path_or_config, out_dir: str | Path | None = None) -> Result:
     try:
         prob.run_model()
     except (om.AnalysisError, RuntimeError) as exc:  # as run_case: recorded, not raised
-        error = _failure(exc)
+        error = _failure(exc, prob)
     summary = {**vehicle_summary(prob, config), "case": config.case.name}
     summary.setdefault("timing_s", {})["vehicle"] = time.perf_counter() - t0
     if error:
@@ -128,7 +133,7 @@ def run_case(path_or_config, out_dir: str | Path | None = None, *, plots: bool =
     try:
         prob.run_model()
     except (om.AnalysisError, RuntimeError) as exc:
-        error = _failure(exc)
+        error = _failure(exc, prob)
     wall = time.perf_counter() - t0
     summary = mission_summary(prob, config, error=error, wall_time=wall)
     if record is not None:

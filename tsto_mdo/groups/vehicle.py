@@ -15,6 +15,8 @@ Promoted names (all SI with units): inputs ``first_stage:propellant_mass``,
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import openmdao.api as om
 
@@ -132,6 +134,47 @@ def mass_loop_convergence(prob: om.Problem, path: str = "") -> dict:
     return {"solver": type(solver).__name__, "iterations": int(solver._iter_count),
             "residual_norm": residual, "residual_norm_rel": residual / w,
             "closure_error_rel": abs(w - parts) / w}
+
+
+def mass_loop_divergence(prob: om.Problem, path: str = "", iterations: int = 3) -> str:
+    """Why the mass loop did not close: a sentence naming the Table 2.1 row that grows.
+
+    Runs ``iterations`` more solver iterations from the failed state and compares the
+    first-stage rows: when each iteration adds more take-off mass than the last (loop gain
+    above 1) the airframe relations have no fixed point for this vehicle, usually because
+    the fuselage mass (Eq. 2.30, growing with W_TO and with the length-to-height ratio) of
+    a very slender fuselage outgrows the mass that carries it.
+    """
+    vehicle = prob.model if not path else prob.model._get_subsystem(path)
+    loop = vehicle._get_subsystem("mass_loop") or vehicle._get_subsystem("vehicle.mass_loop")
+    pre = f"{path}." if path else ""
+    get = lambda name: float(prob.get_val(f"{pre}{name}", units="kg")[0])  # noqa: E731
+    rows = [f"first_stage:mass:{r}" for r in FIRST_STAGE_ROWS]
+    solver = loop.nonlinear_solver
+    saved = (solver.options["maxiter"], solver.options["err_on_non_converge"])
+    solver.options["maxiter"], solver.options["err_on_non_converge"] = 1, False
+    snaps = [{k: get(k) for k in rows + ["first_stage:total_mass"]}]
+    try:
+        for _ in range(iterations):
+            loop.run_solve_nonlinear()
+            snaps.append({k: get(k) for k in snaps[0]})
+    finally:
+        solver.options["maxiter"], solver.options["err_on_non_converge"] = saved
+    w = [s["first_stage:total_mass"] for s in snaps]
+    steps = np.diff(w)
+    if not np.all(np.isfinite(w)) or abs(steps[-1]) <= 1e-9 * abs(w[-1]):
+        return "the mass loop converges slowly from here: raise [solver] max_iterations"
+    growth = {r: snaps[-1][r] - snaps[0][r] for r in rows}
+    top = max(growth, key=lambda r: abs(growth[r]))
+    share = growth[top] / sum(growth.values()) if sum(growth.values()) else 1.0
+    gain = steps[-1] / steps[-2] if steps[-2] else math.inf
+    length = float(prob.get_val(f"{pre}fuselage:length", units="m")[0])
+    diameter = float(prob.get_val(f"{pre}fuselage:diameter", units="m")[0])
+    what = "diverges" if gain >= 1.0 else "converges slowly"
+    return (f"the mass loop {what}: each iteration adds {steps[-1] / w[-1]:.1%} to the take-off mass "
+            f"(now {w[-1]:.4g} kg; gain {gain:.3f} per iteration), {share:.0%} of it in the first-stage "
+            f"'{top.rsplit(':', 1)[1]}' mass; the fuselage is {length:.4g} m long, {length / diameter:.0f} "
+            f"diameters of {diameter:g} m")
 
 
 def build_vehicle_problem(config: CaseConfig) -> om.Problem:
