@@ -88,13 +88,18 @@ def _cmd_doe(args) -> int:
         raise _ArgError(f"--hostfile {args.hostfile}: no such file")
     config = _load(args)
     out = Path(args.out) if args.out else Path("out") / config.case.name / "doe"
-    from .drivers.doe import DoeError, report, run_doe
+    from .drivers.doe import DoeError, MpiRunError, report, run_doe
     try:  # run_doe holds the folder's lock once the [doe] table is checked
         result = run_doe(config, out, procs=args.procs, fresh=args.fresh, hostfile=args.hostfile,
                          limit=args.limit, progress=not args.quiet)
     except DoeError as exc:
-        print(f"tsto: bad [doe] table: {exc}", file=sys.stderr)
+        what = "" if str(exc).startswith("--") else "bad [doe] table: "  # --procs without MPI
+        print(f"tsto: {what}{exc}", file=sys.stderr)
         return 2
+    except MpiRunError as exc:
+        print(f"tsto: the parallel sweep failed: {exc}\n(finished cases are recorded; re-run to resume)",
+              file=sys.stderr)
+        return 1
     print(report(result))
     return 0
 

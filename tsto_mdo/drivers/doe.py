@@ -73,6 +73,10 @@ class DoeError(ValueError):
     """A [doe] table that cannot be run; the message names the key and what is allowed."""
 
 
+class MpiRunError(RuntimeError):
+    """mpirun or a rank failed (not a case: those are recorded); the message holds its log's tail."""
+
+
 # --------------------------------------------------------------------------- outputs
 # Recorded quantities: name (Contract 2 key path) -> (promoted variable, units)
 OUTPUTS: dict[str, tuple[str, str | None]] = {
@@ -1079,7 +1083,7 @@ def _run_mpi(config, out: Path, pending, attempt, procs, hostfile, mpirun_args, 
     failures_file.unlink(missing_ok=True)
     if proc.returncode != 0:
         tail = "".join(lines[-30:])
-        raise RuntimeError(f"mpirun exited with status {proc.returncode} (log: {log}):\n{tail}")
+        raise MpiRunError(f"mpirun exited with status {proc.returncode} (log: {log}):\n{tail}")
     return failures
 
 
