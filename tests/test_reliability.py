@@ -103,6 +103,10 @@ def test_non_utf8_case_files_name_the_file(tmp_path):
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert "parent.toml (extended from" in proc.stderr and "child.toml" in proc.stderr
     assert not (tmp_path / "o1").exists() and not (tmp_path / "o2").exists()
+    # UTF-8 with a byte-order mark (Windows editors) is UTF-8
+    bom = tmp_path / "bom.toml"
+    bom.write_bytes(b"\xef\xbb\xbf" + f'extends = "{BASELINE.as_posix()}"\n[case]\nname = "caf\u00e9"\n'.encode())
+    assert load_case(bom).case.name == "caf\u00e9"
 
 
 def test_unreadable_case_file_names_the_file(tmp_path, monkeypatch, capsys):

@@ -511,7 +511,7 @@ def _read_raw(path: Path, chain: tuple[Path, ...] = ()) -> dict:
     except OSError as exc:
         raise CaseError(f"{path}{where}: cannot be read: {exc.strerror or exc}") from None
     try:
-        text = data.decode("utf-8")
+        text = data.decode("utf-8-sig")  # a byte-order mark (some Windows editors) is dropped
     except UnicodeDecodeError as exc:
         line = data[:exc.start].count(b"\n") + 1
         raise CaseError(f"{path}{where}: not UTF-8 text (byte 0x{data[exc.start]:02x} on line {line}); "
