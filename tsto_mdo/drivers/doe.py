@@ -329,7 +329,7 @@ def _referenced_files(doe, study_dir: Path, rows: list[list]) -> dict[str, str]:
             if isinstance(v, str) and v.endswith(".toml") and v not in out:
                 try:
                     out[v] = config_hash(load_case(study_dir / v))
-                except CaseError:
+                except CaseError:  # a site file (a case file factor was checked before)
                     out[v] = "unreadable"  # its cases fail at set-up with the loader's message
     return out
 
