@@ -51,9 +51,10 @@ def _mpirun_children(parent: int) -> list[int]:
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc to find the ranks")
 def test_killed_parent_of_a_two_rank_sweep_leaves_no_rank(tmp_path):
     case = tmp_path / "sweep.toml"
-    case.write_text(f'extends = "{BASELINE.as_posix()}"\n[case]\nname = "sweep"\n[doe]\ngenerator = "list"\n'
+    # 40 cases: far more than the ranks finish in the seconds this test watches them
+    case.write_text(f'extends = "{BASELINE.as_posix()}"\n[case]\nname = "sweep"\n[doe]\n'
                     '[[doe.factors]]\nname = "trajectory.staging_flight_path_angle_deg"\n'
-                    + "".join(f"[[doe.cases]]\nvalues = [{a:.1f}]\n" for a in (70, 72, 74, 76, 78, 80)))
+                    'levels = 40\nlower = 70\nupper = 85\n')
     out = tmp_path / "out"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     parent = subprocess.Popen([sys.executable, "-m", "tsto_mdo.cli", "doe", str(case), "--out", str(out),
@@ -71,7 +72,7 @@ def test_killed_parent_of_a_two_rank_sweep_leaves_no_rank(tmp_path):
                 break
             time.sleep(0.2)
         assert len(ranks) == 2, "the ranks never started"
-        time.sleep(3.0)  # past their start-up output: mpirun then writes nothing for a while
+        time.sleep(2.0)
         mpirun = _mpirun_children(parent.pid)
         assert mpirun and all(_running(p) for p in ranks)
         parent.send_signal(signal.SIGKILL)  # as `kill -9`: no handler, no clean-up of its own
@@ -111,9 +112,7 @@ def test_killed_parent_of_a_two_rank_sweep_leaves_no_rank(tmp_path):
     assert len(resumed.records) == len(seen)
 
 
-# Each safeguard alone (no MPI needed). mpirun also dies of SIGPIPE once a rank writes to
-# the killed launcher's pipe, so the sweep above cannot tell them apart; a silent rank
-# would otherwise run on.
+# Each safeguard alone (no MPI needed): either one stops the ranks of the sweep above.
 INTERMEDIATE = """
 import subprocess, sys, os, time
 from tsto_mdo.drivers.doe_worker import die_with_parent
