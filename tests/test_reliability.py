@@ -399,3 +399,17 @@ def test_diverging_mass_loop_names_the_growing_mass(tmp_path):
     assert json.loads((tmp_path / "o" / "summary.json").read_text())["error"] == res.error
     # a fuselage that closes (0.8 m) reports no error
     assert run_vehicle(_case(tmp_path, "ok", "[first_stage.fuselage]\ndiameter_m = 0.8\n")).error is None
+
+
+def test_file_system_without_locks_warns_and_runs(tmp_path, monkeypatch, capsys):
+    """NFS without lockd: flock fails with ENOLCK; the run goes on, saying it is unguarded."""
+    import errno
+    import fcntl
+
+    def no_locks(fd, op):
+        raise OSError(errno.ENOLCK, "No locks available")
+
+    monkeypatch.setattr(fcntl, "flock", no_locks)
+    with output_lock(tmp_path / "nfs") as path:
+        assert path.is_dir()
+    assert "has no file locks (No locks available)" in capsys.readouterr().err

@@ -94,6 +94,10 @@ def _open_locked(lock_path: Path, folder: Path) -> IO:
         try:
             fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError as exc:
+            if exc.errno in (errno.ENOLCK, errno.EOPNOTSUPP, errno.ENOSYS):  # e.g. NFS without lockd
+                print(f"tsto: warning: the file system of {folder} has no file locks "
+                      f"({_reason(exc)}): a second run into it would not be refused", file=sys.stderr)
+                return fh
             fh.close()
             if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
                 raise OutDirBusy(folder, read_holder(folder)) from None
@@ -194,6 +198,6 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
 
 
 def _umask() -> int:
-    mask = os.umask(0)
+    mask = os.umask(0)  # the only way to read it; set back at once
     os.umask(mask)
     return mask
