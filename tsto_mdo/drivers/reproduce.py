@@ -15,7 +15,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..case import load_case
-from ..outdir import atomic_write_text
 from ..reporting.comparison import build_tables, markdown_table
 from .doe import DoeResult, resolve_case, run_doe
 
@@ -237,6 +236,7 @@ def write_report(results: dict, tables: dict, figures: dict, path: Path) -> Path
                 path.parent.resolve()) else fig
             lines.append(f"![{Path(fig).stem}]({rel})")
         lines.append("")
+    from ..outdir import atomic_write_text
     atomic_write_text(path, "\n".join(lines))
     return path
 

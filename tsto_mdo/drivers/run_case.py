@@ -55,17 +55,6 @@ def vehicle_report(summary: dict) -> str:
     return "\n\n".join(parts)
 
 
-def _failure(exc: Exception, prob=None) -> str:
-    """The reason of an analysis failure (a solver's non-convergence names its type; the
-    mass loop's says which mass grows)."""
-    import openmdao.api as om
-    msg = str(exc) if isinstance(exc, om.AnalysisError) else f"{type(exc).__name__}: {exc}"
-    if prob is not None and "mass_loop' failed to converge" in msg:
-        from ..groups.vehicle import mass_loop_divergence
-        msg = f"{msg.rstrip('.')}; {mass_loop_divergence(prob)}"
-    return msg
-
-
 def run_vehicle(path_or_config, out_dir: str | Path | None = None) -> Result:
     """The vehicle model alone (propulsion, geometry, mass loop): the Contract 2 vehicle keys."""
     from ..groups.vehicle import build_vehicle_problem, vehicle_summary
@@ -111,6 +100,17 @@ def run_aero(path_or_config, out_dir: str | Path | None = None) -> Result:
     if out_dir is not None:
         result.summary_path = write_summary(summary, out_dir)
     return result
+
+
+def _failure(exc: Exception, prob=None) -> str:
+    """The reason of an analysis failure (a solver's non-convergence names its type; the
+    mass loop's says which mass grows)."""
+    import openmdao.api as om
+    msg = str(exc) if isinstance(exc, om.AnalysisError) else f"{type(exc).__name__}: {exc}"
+    if prob is not None and "mass_loop' failed to converge" in msg:
+        from ..groups.vehicle import mass_loop_divergence
+        msg = f"{msg.rstrip('.')}; {mass_loop_divergence(prob)}"
+    return msg
 
 
 def run_case(path_or_config, out_dir: str | Path | None = None, *, plots: bool = True) -> Result:
