@@ -102,17 +102,6 @@ def run_aero(path_or_config, out_dir: str | Path | None = None) -> Result:
     return result
 
 
-def _failure(exc: Exception, prob=None) -> str:
-    """The reason of an analysis failure (a solver's non-convergence names its type; the
-    mass loop's says which mass grows)."""
-    import openmdao.api as om
-    msg = str(exc) if isinstance(exc, om.AnalysisError) else f"{type(exc).__name__}: {exc}"
-    if prob is not None and "mass_loop' failed to converge" in msg:
-        from ..groups.vehicle import mass_loop_divergence
-        msg = f"{msg.rstrip('.')}; {mass_loop_divergence(prob)}"
-    return msg
-
-
 def run_case(path_or_config, out_dir: str | Path | None = None, *, plots: bool = True) -> Result:
     """The whole mission of a case (vehicle, aero, both trajectories): summary, plots, SQLite.
 
@@ -147,6 +136,17 @@ def run_case(path_or_config, out_dir: str | Path | None = None, *, plots: bool =
             from ..reporting.mission_plots import plot_mission
             result.extra["plots"] = plot_mission(prob, config, out)
     return result
+
+
+def _failure(exc: Exception, prob=None) -> str:
+    """The reason of an analysis failure (a solver's non-convergence names its type; the
+    mass loop's says which mass grows)."""
+    import openmdao.api as om
+    msg = str(exc) if isinstance(exc, om.AnalysisError) else f"{type(exc).__name__}: {exc}"
+    if prob is not None and "mass_loop' failed to converge" in msg:
+        from ..groups.vehicle import mass_loop_divergence
+        msg = f"{msg.rstrip('.')}; {mass_loop_divergence(prob)}"
+    return msg
 
 
 def write_n2(path_or_config, out_dir: str | Path) -> Path:
