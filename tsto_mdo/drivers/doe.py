@@ -65,7 +65,7 @@ import numpy as np
 
 from ..case import CaseConfig, CaseError, load_case, to_dict, with_overrides
 from ..groups.mission import DESIGN_VARIABLES
-from ..outdir import atomic_write, atomic_write_text, output_lock
+from ..outdir import atomic_write_text, output_lock
 from . import doe_worker
 
 
@@ -889,12 +889,14 @@ def write_csv(result: DoeResult, path: Path) -> Path:
     factor_cols = list(result.plan[0].factors) if result.plan else []
     out_cols = list(result.outputs) + [k for k in OUTPUTS if k not in result.outputs]
     cols = ["case_id", "label", *factor_cols, "status", "message", *out_cols]
-    with atomic_write(path, "w", newline="") as fh:
+    tmp = path.with_name(path.name + ".tmp")
+    with tmp.open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=cols, extrasaction="ignore")
         w.writeheader()
         for row in result.rows():
             w.writerow({k: ("" if isinstance(v, float) and math.isnan(v) else
                             (repr(v) if isinstance(v, float) else v)) for k, v in row.items()})
+    os.replace(tmp, path)
     return path
 
 
