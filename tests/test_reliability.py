@@ -318,10 +318,9 @@ def test_atomic_write_replaces_whole_or_not_at_all(tmp_path):
         fh.write(" and the rest")
     assert path.read_text() == "new, half and the rest"
     assert path.stat().st_ino != inode  # renamed over, not rewritten in place
-    with pytest.raises(RuntimeError):
-        with atomic_write(path) as fh:
-            fh.write("broken")
-            raise RuntimeError("the writer fails half way")
+    with pytest.raises(RuntimeError), atomic_write(path) as fh:
+        fh.write("broken")
+        raise RuntimeError("the writer fails half way")
     assert path.read_text() == "new, half and the rest"
     assert [p.name for p in tmp_path.iterdir()] == ["summary.json"]  # no temporary left
     atomic_write_text(path, "third")

@@ -57,8 +57,9 @@ def vehicle_report(summary: dict) -> str:
 
 def run_vehicle(path_or_config, out_dir: str | Path | None = None) -> Result:
     """The vehicle model alone (propulsion, geometry, mass loop): the Contract 2 vehicle keys."""
-    from ..groups.vehicle import build_vehicle_problem, vehicle_summary
     import openmdao.api as om
+
+    from ..groups.vehicle import build_vehicle_problem, vehicle_summary
     config = _config(path_or_config)
     t0 = time.perf_counter()
     prob = build_vehicle_problem(config)
@@ -79,9 +80,10 @@ def run_vehicle(path_or_config, out_dir: str | Path | None = None) -> Result:
 
 def run_aero(path_or_config, out_dir: str | Path | None = None) -> Result:
     """The aerodynamic tables of a case: CSV, polar plots, the Contract 2 aero keys."""
-    from .aero_tables import aero_for_case
     import openmdao.api as om
+
     from ..case import CaseError
+    from .aero_tables import aero_for_case
     config = _config(path_or_config)
     t0 = time.perf_counter()
     try:
