@@ -217,6 +217,25 @@ def test_interrupt_without_a_message_says_so(monkeypatch, capsys):
     assert capsys.readouterr().err.strip() == "tsto: interrupted (Ctrl-C)"
 
 
+def test_internal_error_is_a_sentence_and_a_saved_traceback(monkeypatch, capsys):
+    import tsto_mdo.cli as cli
+
+    def bug(args):
+        return 1 / 0
+
+    monkeypatch.setattr(cli, "_load", bug)
+    monkeypatch.delenv("TSTO_TRACEBACK", raising=False)
+    assert cli_main(["run", str(BASELINE)]) == 3
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and "internal error (a bug, not your input): ZeroDivisionError" in err
+    saved = Path(err.split("the traceback is in ")[1].split(";")[0])
+    assert "ZeroDivisionError" in saved.read_text() and "in bug" in saved.read_text()
+    saved.unlink()
+    monkeypatch.setenv("TSTO_TRACEBACK", "1")
+    with pytest.raises(ZeroDivisionError):
+        cli_main(["run", str(BASELINE)])
+
+
 # ------------------------------------------------------------------ the output-folder lock
 HOLD = """
 import sys, time

@@ -3,12 +3,14 @@
 Exit codes: 0 success; 2 bad input -- a case file, a command-line argument or an output
 folder (not creatable, not writable, or in use by another run) -- with a sentence naming it
 on stderr; 1 analysis failure (summary.json still written, with an ``error`` key);
-130 interrupted (Ctrl-C). Every command that writes an output folder holds its lock
+130 interrupted (Ctrl-C); 3 internal error, a bug (the traceback is saved to a file and
+its path printed; ``TSTO_TRACEBACK=1`` prints it). Every command that writes an output folder holds its lock
 (:mod:`tsto_mdo.outdir`) from before the first file is written to the end.
 """
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -185,7 +187,20 @@ def main(argv: list[str] | None = None) -> int:
         if isinstance(exc, AnalysisError):
             print(f"tsto: analysis failed: {exc}", file=sys.stderr)
             return 1
-        raise
+        if os.environ.get("TSTO_TRACEBACK"):
+            raise
+        print(f"tsto: internal error (a bug, not your input): {type(exc).__name__}: {exc}\n"
+              f"tsto: the traceback is in {_save_traceback()}; please report it "
+              "(TSTO_TRACEBACK=1 prints it instead)", file=sys.stderr)
+        return 3
+
+
+def _save_traceback() -> str:
+    import tempfile
+    import traceback
+    with tempfile.NamedTemporaryFile("w", prefix="tsto-traceback-", suffix=".txt", delete=False) as fh:
+        fh.write(traceback.format_exc())
+    return fh.name
 
 
 if __name__ == "__main__":
