@@ -431,3 +431,18 @@ def test_file_system_without_locks_warns_and_runs(tmp_path, monkeypatch, capsys)
     with output_lock(tmp_path / "nfs") as path:
         assert path.is_dir()
     assert "has no file locks (No locks available)" in capsys.readouterr().err
+
+
+def test_optimize_with_a_failing_start_point_says_so_and_writes_the_summary(tmp_path):
+    """400 kg of first-stage propellant burn out long before staging: the optimizer cannot
+    start. As `tsto run`, exit 1 and a summary.json with the error key."""
+    case = tmp_path / "start.toml"
+    case.write_text(f'extends = "{(ROOT / "cases" / "optimize_baseline.toml").as_posix()}"\n'
+                    '[first_stage]\npropellant_mass_kg = 400.0\n')
+    out = tmp_path / "out"
+    proc = tsto("optimize", case, "--out", out)
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr
+    assert "the start point cannot be analysed" in proc.stderr and "burn-out before" in proc.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["error"].startswith("the start point cannot be analysed") and "burn-out" in summary["error"]
+    assert summary["first_stage"]["propellant_mass_kg"] == 400.0  # the start point's own summary

@@ -75,10 +75,31 @@ def _cmd_n2(args) -> int:
 def _cmd_optimize(args) -> int:
     config = _load(args)
     with output_lock(_out_dir(args, config), _command_line(args)) as out:
+        from openmdao.api import AnalysisError
+
         from .drivers.optimize import optimize
-        result = optimize(config, out)
+        try:
+            result = optimize(config, out)
+        except AnalysisError as exc:  # the start point (or its first gradient) cannot be analysed
+            return _optimize_failed(config, out, exc)
     print(result.report)
     return 0 if result.success else 1
+
+
+def _optimize_failed(config, out: Path, exc: Exception) -> int:
+    """summary.json of the start point as `tsto run` writes it, with the optimizer's reason."""
+    from .drivers.run_case import run_case
+    from .reporting.summary import write_summary
+    start = run_case(config, out, plots=False)  # the case's own design: the optimizer's start
+    if start.error:
+        reason = f"the start point cannot be analysed: {start.error}"
+    else:  # the start point runs; what stopped the optimizer came later
+        reason = f"the optimization stopped: {exc}"
+    start.summary["error"] = reason
+    write_summary(start.summary, out)
+    print(f"tsto: analysis failed: {reason}\nsummary of the start point written to {out / 'summary.json'}",
+          file=sys.stderr)
+    return 1
 
 
 def _cmd_doe(args) -> int:
