@@ -1,30 +1,58 @@
 """The ``tsto`` command.
 
-Exit codes: 0 success, 2 bad case file (message on stderr), 1 analysis failure.
+Exit codes: 0 success; 2 bad input -- a case file, a command-line argument or an output
+folder (not creatable, not writable, or in use by another run) -- with a sentence naming it
+on stderr; 1 analysis failure (summary.json still written, with an ``error`` key);
+130 interrupted (Ctrl-C); 3 internal error, a bug (the traceback is saved to a file and
+its path printed; ``TSTO_TRACEBACK=1`` prints it). Every command that writes an output folder holds its lock
+(:mod:`tsto_mdo.outdir`) from before the first file is written to the end.
 """
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
 from .case import CaseError, load_case
+from .outdir import OutDirError, output_lock
 
 
 def _out_dir(args, config) -> Path:
     return Path(args.out) if args.out else Path("out") / config.case.name
 
 
+def _command_line(args) -> str:
+    return " ".join(["tsto", args.command, str(getattr(args, "case", "") or "")]).strip()
+
+
+def _load(args):
+    """The case of a command, refused (CaseError) if it needs what is not installed."""
+    config = load_case(args.case)
+    _check_backends(config)
+    return config
+
+
+def _check_backends(config) -> None:
+    """Optional back ends named by the case: refused before anything is built or written."""
+    if config.aero.backend == "vspaero":
+        import importlib.util
+        if importlib.util.find_spec("openvsp") is None:
+            from .aero.vspaero import INSTALL_HINT
+            raise CaseError(f"{config.source}: aero.backend = 'vspaero': {INSTALL_HINT}")
+
+
 def _single_case(driver_name: str):
     """A subcommand running one driver of tsto_mdo.drivers.run_case on one case."""
     def command(args) -> int:
-        from .drivers import run_case as drivers
-        config = load_case(args.case)
-        result = getattr(drivers, driver_name)(config, _out_dir(args, config))
+        config = _load(args)
+        with output_lock(_out_dir(args, config), _command_line(args)) as out:
+            from .drivers import run_case as drivers
+            result = getattr(drivers, driver_name)(config, out)
         print(result.report)
         print(f"\nsummary written to {result.summary_path}")
-        if result.error:  # run_case records an analysis failure instead of raising
-            print(f"error: {result.error}", file=sys.stderr)
+        if result.error:  # the driver records an analysis failure instead of raising
+            print(f"tsto: analysis failed: {result.error}", file=sys.stderr)
             return 1
         return 0
     return command
@@ -36,58 +64,106 @@ _cmd_aero = _single_case("run_aero")
 
 
 def _cmd_n2(args) -> int:
-    from .drivers.run_case import write_n2
-    config = load_case(args.case)
-    path = write_n2(config, _out_dir(args, config))
+    config = _load(args)
+    with output_lock(_out_dir(args, config), _command_line(args)) as out:
+        from .drivers.run_case import write_n2
+        path = write_n2(config, out)
     print(f"N2 diagram written to {path}")
     return 0
 
 
 def _cmd_optimize(args) -> int:
-    from .drivers.optimize import optimize
-    config = load_case(args.case)
-    result = optimize(config, _out_dir(args, config))
+    config = _load(args)
+    with output_lock(_out_dir(args, config), _command_line(args)) as out:
+        from openmdao.api import AnalysisError
+
+        from .drivers.optimize import optimize
+        try:
+            result = optimize(config, out)
+        except AnalysisError as exc:  # the start point (or its first gradient) cannot be analysed
+            return _optimize_failed(config, out, exc)
     print(result.report)
     return 0 if result.success else 1
 
 
+def _optimize_failed(config, out: Path, exc: Exception) -> int:
+    """summary.json of the start point as `tsto run` writes it, with the optimizer's reason."""
+    from .drivers.run_case import run_case
+    from .reporting.summary import write_summary
+    start = run_case(config, out, plots=False)  # the case's own design: the optimizer's start
+    if start.error:
+        reason = f"the start point cannot be analysed: {start.error}"
+    else:  # the start point runs; what stopped the optimizer came later
+        reason = f"the optimization stopped: {exc}"
+    start.summary["error"] = reason
+    write_summary(start.summary, out)
+    print(f"tsto: analysis failed: {reason}\nsummary of the start point written to {out / 'summary.json'}",
+          file=sys.stderr)
+    return 1
+
+
 def _cmd_close(args) -> int:
-    from .drivers.close import close
-    config = load_case(args.case)
-    result = close(config, _out_dir(args, config), free_ascent=args.free_ascent)
+    config = _load(args)
+    with output_lock(_out_dir(args, config), _command_line(args)) as out:
+        from openmdao.api import AnalysisError
+
+        from .drivers.close import close
+        try:
+            result = close(config, out, free_ascent=args.free_ascent)
+        except AnalysisError as exc:  # the start point (or its first gradient) cannot be analysed
+            return _optimize_failed(config, out, exc)
     print(result.report)
     # "closed" and "cannot close" are both results; an analysis failure of the design is not
     return 1 if "error" in result.optimization.summary else 0
 
 
 def _cmd_doe(args) -> int:
-    from .drivers.doe import DoeError, report, run_doe
-    config = load_case(args.case)
+    if args.procs < 1:
+        raise _ArgError(f"--procs {args.procs}: needs 1 or more processes")
+    if args.limit is not None and args.limit < 0:
+        raise _ArgError(f"--limit {args.limit}: needs 0 or more cases")
+    if args.hostfile and not Path(args.hostfile).is_file():
+        raise _ArgError(f"--hostfile {args.hostfile}: no such file")
+    config = _load(args)
     out = Path(args.out) if args.out else Path("out") / config.case.name / "doe"
-    try:
+    from .drivers.doe import DoeError, MpiRunError, report, run_doe
+    try:  # run_doe holds the folder's lock once the [doe] table is checked
         result = run_doe(config, out, procs=args.procs, fresh=args.fresh, hostfile=args.hostfile,
                          limit=args.limit, progress=not args.quiet)
     except DoeError as exc:
-        print(f"tsto: bad [doe] table: {exc}", file=sys.stderr)
+        what = "" if str(exc).startswith("--") else "bad [doe] table: "  # --procs without MPI
+        print(f"tsto: {what}{exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt as exc:
-        print(f"\ntsto: {exc}", file=sys.stderr)
-        return 130
+    except MpiRunError as exc:
+        print(f"tsto: the parallel sweep failed: {exc}\n(finished cases are recorded; re-run to resume)",
+              file=sys.stderr)
+        return 1
     print(report(result))
     return 0
 
 
 def _cmd_reproduce(args) -> int:
-    from .drivers.reproduce import reproduce
-    try:
-        result = reproduce(studies_dir=args.studies, report_path=args.report, out_root=args.out,
-                           procs=args.procs, resume=args.resume,
-                           only=set(args.only) if args.only else None)
-    except KeyboardInterrupt as exc:
-        print(f"\ntsto: {exc}", file=sys.stderr)
-        return 130
+    if args.procs < 1:
+        raise _ArgError(f"--procs {args.procs}: needs 1 or more processes")
+    if not Path(args.studies).is_dir():
+        raise _ArgError(f"--studies {args.studies}: no such folder")
+    report_dir = Path(args.report).parent
+    with output_lock(args.out, _command_line(args)), output_lock(report_dir, _command_line(args)):
+        from .drivers.doe import DoeError
+        from .drivers.reproduce import reproduce
+        try:
+            result = reproduce(studies_dir=args.studies, report_path=args.report, out_root=args.out,
+                               procs=args.procs, resume=args.resume,
+                               only=set(args.only) if args.only else None)
+        except DoeError as exc:
+            print(f"tsto: bad [doe] table: {exc}", file=sys.stderr)
+            return 2
     print(result.summary)
     return 0
+
+
+class _ArgError(Exception):
+    """A command-line argument out of its range (exit 2)."""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -128,18 +204,45 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    args = build_parser().parse_args(argv)  # argparse itself exits 2 on a malformed command line
     try:
         return args.func(args)
     except CaseError as exc:
         print(f"tsto: bad case file: {exc}", file=sys.stderr)
+        return 2
+    except OutDirError as exc:
+        print(f"tsto: {exc}", file=sys.stderr)
+        return 2
+    except _ArgError as exc:
+        print(f"tsto {args.command}: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt as exc:
+        # the sweeps say how far they got; an interrupt anywhere else has no message
+        print(f"\ntsto: {str(exc) or 'interrupted (Ctrl-C)'}", file=sys.stderr)
+        return 130
+    except OSError as exc:  # a file the run writes or reads failed (disk full, removed folder...)
+        where = f" {exc.filename}" if exc.filename else ""
+        print(f"tsto: cannot access{where}: {exc.strerror or exc}", file=sys.stderr)
         return 2
     except Exception as exc:  # analysis failures: a readable reason, exit 1
         from openmdao.api import AnalysisError
         if isinstance(exc, AnalysisError):
             print(f"tsto: analysis failed: {exc}", file=sys.stderr)
             return 1
-        raise
+        if os.environ.get("TSTO_TRACEBACK"):
+            raise
+        print(f"tsto: internal error (a bug, not your input): {type(exc).__name__}: {exc}\n"
+              f"tsto: the traceback is in {_save_traceback()}; please report it "
+              "(TSTO_TRACEBACK=1 prints it instead)", file=sys.stderr)
+        return 3
+
+
+def _save_traceback() -> str:
+    import tempfile
+    import traceback
+    with tempfile.NamedTemporaryFile("w", prefix="tsto-traceback-", suffix=".txt", delete=False) as fh:
+        fh.write(traceback.format_exc())
+    return fh.name
 
 
 if __name__ == "__main__":

@@ -254,7 +254,8 @@ def write_report(results: dict, tables: dict, figures: dict, path: Path) -> Path
                 path.parent.resolve()) else fig
             lines.append(f"![{Path(fig).stem}]({rel})")
         lines.append("")
-    path.write_text("\n".join(lines))
+    from ..outdir import atomic_write_text
+    atomic_write_text(path, "\n".join(lines))
     return path
 
 

@@ -32,14 +32,22 @@ def _config(path_or_config) -> CaseConfig:
 
 def run_vehicle(path_or_config, out_dir: str | Path | None = None) -> Result:
     """The vehicle model alone (propulsion, geometry, mass loop): the Contract 2 vehicle keys."""
+    import openmdao.api as om
+
     from ..groups.vehicle import build_vehicle_problem, vehicle_summary
     config = _config(path_or_config)
     t0 = time.perf_counter()
     prob = build_vehicle_problem(config)
-    prob.run_model()
+    error = None
+    try:
+        prob.run_model()
+    except (om.AnalysisError, RuntimeError) as exc:  # as run_case: recorded, not raised
+        error = _failure(exc, prob)
     summary = {**vehicle_summary(prob, config), "case": config.case.name}
     summary.setdefault("timing_s", {})["vehicle"] = time.perf_counter() - t0
-    result = Result(summary=summary, report=vehicle_report(summary), problem=prob)
+    if error:
+        summary["error"] = error
+    result = Result(summary=summary, report=vehicle_report(summary), problem=prob, error=error)
     if out_dir is not None:
         result.summary_path = write_summary(summary, out_dir)
     return result
@@ -47,13 +55,25 @@ def run_vehicle(path_or_config, out_dir: str | Path | None = None) -> Result:
 
 def run_aero(path_or_config, out_dir: str | Path | None = None) -> Result:
     """The aerodynamic tables of a case: CSV, polar plots, the Contract 2 aero keys."""
+    import openmdao.api as om
+
+    from ..case import CaseError
     from .aero_tables import aero_for_case
     config = _config(path_or_config)
     t0 = time.perf_counter()
-    table, summary_aero, report = aero_for_case(config, out_dir)
+    try:
+        table, summary_aero, report = aero_for_case(config, out_dir)
+        error = None
+    except CaseError:
+        raise
+    except (om.AnalysisError, RuntimeError, ValueError) as exc:  # e.g. a geometry with no exposed wing
+        table, summary_aero, error = None, {}, _failure(exc)
+        report = f"tsto-mdo aero: {config.case.name}: the tables could not be built"
     summary = {"case": config.case.name, "aero": summary_aero,
                "timing_s": {"aero": time.perf_counter() - t0}}
-    result = Result(summary=summary, report=report, extra={"table": table})
+    if error:
+        summary["error"] = error
+    result = Result(summary=summary, report=report, extra={"table": table}, error=error)
     if out_dir is not None:
         result.summary_path = write_summary(summary, out_dir)
     return result
@@ -78,10 +98,8 @@ def run_case(path_or_config, out_dir: str | Path | None = None, *, plots: bool =
     error = None
     try:
         prob.run_model()
-    except om.AnalysisError as exc:
-        error = str(exc)
-    except RuntimeError as exc:  # solver non-convergence (err_on_non_converge)
-        error = f"{type(exc).__name__}: {exc}"
+    except (om.AnalysisError, RuntimeError) as exc:
+        error = _failure(exc, prob)
     wall = time.perf_counter() - t0
     summary = mission_summary(prob, config, error=error, wall_time=wall)
     if record is not None:
@@ -95,6 +113,17 @@ def run_case(path_or_config, out_dir: str | Path | None = None, *, plots: bool =
             from ..reporting.mission_plots import plot_mission
             result.extra["plots"] = plot_mission(prob, config, out)
     return result
+
+
+def _failure(exc: Exception, prob=None) -> str:
+    """The reason of an analysis failure (a solver's non-convergence names its type; the
+    mass loop's says which mass grows)."""
+    import openmdao.api as om
+    msg = str(exc) if isinstance(exc, om.AnalysisError) else f"{type(exc).__name__}: {exc}"
+    if prob is not None and "mass_loop' failed to converge" in msg:
+        from ..groups.vehicle import mass_loop_divergence
+        msg = f"{msg.rstrip('.')}; {mass_loop_divergence(prob)}"
+    return msg
 
 
 def write_n2(path_or_config, out_dir: str | Path) -> Path:
