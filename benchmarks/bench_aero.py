@@ -77,7 +77,23 @@ def main(argv=None):
     sub = table.extra["timing_s"]
     print(f"split of the first build: subsonic {sub['subsonic']:.3f} s, supersonic {sub['supersonic']:.4f} s")
     print("target cold < 2 s:", "met" if statistics.median(cold) < 2.0 else "MISSED")
+    vspaero_table(config, body)
     return np.median(cold)
+
+
+def vspaero_table(config, body):
+    """The same table with the VSPAERO back end, cold (one sweep call), when OpenVSP is installed."""
+    from tsto_mdo.aero import tables
+    from tsto_mdo.aero.backend import backend_unavailable
+    from tsto_mdo.case import with_overrides
+    reason = backend_unavailable("vspaero")
+    if reason:
+        print(f"vspaero: skipped ({reason.splitlines()[0][:80]})")
+        return
+    t = time.perf_counter()
+    tables.build_aero_table_from_case(with_overrides(config, {"aero.backend": "vspaero"}), body, use_cache=False)
+    print(f"vspaero cold (one VSPAERO call, {len(config.aero.mach_subsonic)} subsonic Mach) "
+          f"{time.perf_counter() - t:8.2f} s  (goal <= 15 s)")
 
 
 if __name__ == "__main__":
