@@ -30,7 +30,10 @@ def spec(default: Any = dataclasses.MISSING, *, lo: float | None = None, hi: flo
          lo_open: bool = False, min_items: int = 0, doc: str = "") -> Any:
     """A dataclass field with an allowed range [lo, hi] (``lo_open``: lo excluded)."""
     meta = {"lo": lo, "hi": hi, "lo_open": lo_open, "min_items": min_items, "doc": doc}
-    if isinstance(default, (list, dict)) or (dataclasses.is_dataclass(default) and not isinstance(default, type)):
+    if isinstance(default, dict):  # a fresh copy per instance (options tables)
+        value = dict(default)
+        return field(default_factory=lambda: dict(value), metadata=meta)
+    if isinstance(default, list) or (dataclasses.is_dataclass(default) and not isinstance(default, type)):
         value = default
         return field(default_factory=lambda: value, metadata=meta)
     if isinstance(default, type) and dataclasses.is_dataclass(default):
@@ -378,8 +381,21 @@ class Constraint:
 
 @section
 class Optimize:
-    driver: Literal["slsqp", "cobyla", "ipopt", "snopt"] = spec("slsqp")
+    """`tsto optimize` (tsto_mdo.drivers.optimize). The optimizer is a library and an algorithm:
+    driver = "scipy" (algorithm "SLSQP" | "COBYLA"), "ipopt" (cyipopt, no pyOptSparse needed) or
+    "pyoptsparse" ("SLSQP" | "IPOPT" | "CONMIN" | "PSQP" | "SNOPT" ...). The old names "slsqp" and
+    "cobyla" mean scipy with that algorithm, "snopt" pyoptsparse + SNOPT. Whether the optimizer is
+    installed, and the names in `options`, are checked when `tsto optimize` starts
+    (tsto_mdo.drivers.optimizers), not when the case loads, so that a case can be run anywhere."""
+    driver: Literal["scipy", "ipopt", "pyoptsparse", "slsqp", "cobyla", "snopt"] = spec("scipy")
+    algorithm: str = spec("")  # "" = the library's default (SLSQP; IPOPT for driver = "ipopt")
+    # options passed through to the optimizer under its own names (e.g. IPOPT's
+    # "mu_strategy", SLSQP's "ftol"); each is checked against what that optimizer accepts
+    options: dict[str, bool | int | float | str] = spec({})
     max_iterations: int = spec(40, lo=1, hi=1000)
+    # optimality tolerance, and the constraint tolerance (scaled by each constraint's ref):
+    # the constraints given to the optimizer are tightened by it, so that a converged optimum
+    # passes the summary's strict checks
     tolerance: float = spec(1e-4, lo=1e-10, hi=1e-1)
     # relative finite-difference step of the total derivatives (event-driven trajectories
     # are piecewise smooth: too small a step sees integrator noise, too big one smears)
@@ -514,6 +530,13 @@ def _convert(path: str, value: Any, typ: Any, meta: dict) -> Any:
         if len(value) < meta.get("min_items", 0):
             raise CaseError(f"{path}: needs at least {meta['min_items']} entries, got {len(value)}")
         return tuple(_convert(f"{path}[{i}]", v, item_type, meta) for i, v in enumerate(value))
+    if origin is dict:  # a table of scalars passed through (checked by whoever reads it)
+        if not isinstance(value, dict):
+            raise CaseError(f"{path} = {value!r}: expected a table")
+        for key, item in value.items():
+            if not isinstance(item, (bool, int, float, str)) or (isinstance(item, float) and not math.isfinite(item)):
+                raise CaseError(f"{path}.{key} = {item!r}: expected a finite number, a string or true/false")
+        return dict(value)  # TOML's own types kept: IPOPT tells integer from real options
     if origin is Literal:
         choices = typing.get_args(typ)
         if value not in choices:

@@ -1,12 +1,13 @@
 """`tsto optimize CASE`: minimise the upper-stage propellant fraction over the case's design variables.
 
-The case's ``[optimize]`` table names the design variables (with bounds), the objective
+The case's ``[optimize]`` table names the optimizer (``driver`` / ``algorithm`` / ``options``,
+see :mod:`tsto_mdo.drivers.optimizers`), the design variables (with bounds), the objective
 and extra constraints; the mission constraints are always on: back on the runway
 (downrange at landing <= 0) and the target orbit reached with propellant left >= 0,
 plus the enabled ``[limits]``.
 
 Derivatives: finite differences of the whole model per design variable
-(``approx_totals``), forward, with a relative step ``optimize.fd_step`` (default 1e-3).
+(``approx_totals``), with a relative step ``optimize.fd_step`` (default 1e-3).
 The trajectories are event-driven: their outputs are smooth between changes of the
 segment structure and carry integrator noise of ~1e-7 relative, so a step of 1e-3 of
 the variable (0.08 deg of staging angle, 30 kg of propellant) keeps the noise in the
@@ -15,14 +16,21 @@ to [0, 1] over its bounds (``ref0``/``ref`` = lower/upper) unless the case gives
 constraints are scaled by their ``ref`` (10 km, 10 kg by default), the objective by
 ``objective_ref``.
 
-Failed evaluations: an ``om.AnalysisError`` in the model is not fatal. The SLSQP driver
-used here returns a penalised objective and the last feasible constraint values, so
-the line search backs off; pyOptSparse's drivers do the same natively (fail flag).
+One feasibility tolerance: the optimizer converges to within ``optimize.tolerance`` (in
+``ref`` units) of its constraint bounds, so the bounds it is given are tightened by that
+much (10 km x 1e-4 = 1 m short of the runway, 1 g of propellant left). The optimum is then
+re-run through the ordinary path and checked as ``tsto run optimum.toml`` checks it; a run
+is a success only if the optimizer converged *and* the optimum passes those checks.
+
+Every driver (:mod:`tsto_mdo.drivers.optimizer_drivers`) reports each evaluation, so all
+of them get the same history CSV, convergence plot, failure count and best-feasible
+selection (the model's last state may be a line-search or failed point).
 """
 from __future__ import annotations
 
 import argparse
 import sys
+import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,6 +41,9 @@ import openmdao.api as om
 from ..case import CaseConfig, CaseError, dump_case, load_case, with_overrides
 from ..groups.mission import CONSTRAINTS, LIMITS, OBJECTIVES, Mission, resolve_design_variable
 from ..reporting.summary import format_table, write_summary
+from .optimizer_drivers import (BackoffScipyOptimizeDriver, BookkeepingPyOptSparseDriver, IpoptDriver,
+                                OptimizationAborted)
+from .optimizers import OptimizerChoice, resolve_optimizer
 
 # name, lower, upper, ref. Burn 1 of the upper stage must end climbing (flight-path angle
 # >= 0): then the coast rises straight to apogee, far from the 80 km floor below which the
@@ -50,78 +61,33 @@ class OptimizationResult:
     design: dict  # design-variable name -> optimum value (case-file units)
     history: list = field(default_factory=list)  # one dict per model evaluation
     wall_time: float = 0.0
-    iterations: int = 0
-    evaluations: int = 0
+    iterations: int | None = 0  # the optimizer's own count (None: it does not state one)
+    evaluations: int = 0  # model evaluations the optimizer asked for (history rows)
+    gradient_evaluations: int = 0
+    model_runs: int = 0  # every run of the model, the finite-difference steps included
     failures: list = field(default_factory=list)
+    message: str = ""  # why the run is not a success ("" if it is)
     problem: om.Problem | None = None
     optimum_case: Path | None = None
 
 
-class BackoffScipyOptimizeDriver(om.ScipyOptimizeDriver):
-    """ScipyOptimizeDriver that treats an AnalysisError as a bad point instead of aborting.
-
-    The objective of a failed point is the last good one plus a penalty and its
-    constraints the last good values, so SLSQP's line search shortens the step; a failed
-    gradient falls back to the last good gradient. A failure at the start point aborts.
-    """
-
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        self._last_good = None
-        self.failures: list[str] = []
-        self.on_evaluation = None  # callback(failed=None | message) after each model evaluation
-
-    def _pop_analysis_error(self) -> str | None:
-        if self._exc_info is not None and issubclass(self._exc_info[0], om.AnalysisError):
-            msg = str(self._exc_info[1])
-            self._exc_info = None
-            self.failures.append(msg)
-            return msg
-        return None
-
-    def _objfunc(self, x_new):
-        f = super()._objfunc(x_new)
-        msg = self._pop_analysis_error()
-        if msg is not None:
-            if self._last_good is None:
-                raise om.AnalysisError(f"the starting design cannot be analysed: {msg}")
-            f_good, cons = self._last_good
-            self._con_cache = {k: v.copy() for k, v in cons.items()}
-            f = f_good + 1.0 + abs(f_good)
-        else:
-            self._last_good = (np.array(f, copy=True), {k: np.array(v, copy=True) for k, v in self._con_cache.items()})
-        if self.on_evaluation is not None:
-            self.on_evaluation(failed=msg)
-        return f
-
-    def _gradfunc(self, x_new):
-        grad = super()._gradfunc(x_new)
-        if self._pop_analysis_error() is not None:
-            if self._grad_cache is None:
-                raise om.AnalysisError("the first gradient evaluation failed: " + self.failures[-1])
-            return self._grad_cache[0, :]
-        return grad
-
-
-def _make_driver(config: CaseConfig):
-    opt = config.optimize
-    if opt.driver in ("slsqp", "cobyla"):
-        driver = BackoffScipyOptimizeDriver(optimizer=opt.driver.upper(), maxiter=opt.max_iterations,
-                                            tol=opt.tolerance, disp=False)
-        return driver
-    try:
-        import pyoptsparse  # noqa: F401
-    except ImportError:
-        raise CaseError(
-            f"optimize.driver = '{opt.driver}' needs pyOptSparse, which is not installed here "
-            "(install it from https://github.com/mdolab/pyoptsparse, or use driver = \"slsqp\")") from None
-    driver = om.pyOptSparseDriver(optimizer=opt.driver.upper(), print_results=False)
-    if opt.driver == "ipopt":
-        driver.opt_settings.update({"max_iter": opt.max_iterations, "tol": opt.tolerance,
-                                    "print_level": 0})
+def _make_driver(choice: OptimizerChoice, out_dir: Path, fd_step: float = 1e-3):
+    """The OpenMDAO driver of ``choice``; its output file (IPOPT.out, SLSQP.out) goes in out_dir."""
+    a = choice.algorithm
+    settings = dict(choice.settings)
+    if a.library == "scipy":
+        driver = BackoffScipyOptimizeDriver(optimizer=a.name, maxiter=settings.pop(a.max_iterations),
+                                            tol=settings.pop(a.tolerance), disp=False)
+        settings.pop(a.feasibility, None) if a.feasibility == a.tolerance else None
+        driver.opt_settings.update(settings)
+    elif a.library == "ipopt":
+        driver = IpoptDriver()
+        driver.opt_settings.update(settings)
+        driver.opt_settings[a.output_file[0]] = str(out_dir / a.output_file[1])
     else:
-        driver.opt_settings.update({"Major iterations limit": opt.max_iterations,
-                                    "Major optimality tolerance": opt.tolerance})
+        driver = BookkeepingPyOptSparseDriver(optimizer=a.name, print_results=False, output_dir=str(out_dir))
+        driver.opt_settings.update(settings)  # the driver itself puts the output file in output_dir
+    driver.fallback_step = fd_step  # design variables are scaled to [0, 1]: 1e-3 of the range
     return driver
 
 
@@ -143,16 +109,25 @@ def constraint_specs(config: CaseConfig) -> list[tuple[str, float | None, float 
     return [(n, *v) for n, v in specs.items()]
 
 
-def build_optimization_problem(config: CaseConfig, recorder_path: str | Path | None = None) -> om.Problem:
-    """The Mission with the case's design variables, objective and constraints, and a driver."""
+def build_optimization_problem(config: CaseConfig, recorder_path: str | Path | None = None,
+                               out_dir: str | Path | None = None,
+                               choice: OptimizerChoice | None = None) -> om.Problem:
+    """The Mission with the case's design variables, objective and constraints, and a driver.
+
+    The optimizer is checked (installed, options accepted) before anything is set up; its
+    output file goes in ``out_dir`` (a temporary folder if None)."""
     opt = config.optimize
+    choice = choice or resolve_optimizer(opt)
     if not opt.design_variables:
         raise CaseError("optimize.design_variables: the case names no design variables")
     if opt.objective not in OBJECTIVES:
         raise CaseError(f"optimize.objective = '{opt.objective}': allowed {', '.join(OBJECTIVES)}")
+    specs = constraint_specs(config)
+    out = Path(out_dir) if out_dir is not None else Path(tempfile.mkdtemp(prefix="tsto_optimize_"))
+    out.mkdir(parents=True, exist_ok=True)
     prob = om.Problem(model=Mission(config=config), reports=False)
     model = prob.model
-    prob.driver = _make_driver(config)
+    prob.driver = _make_driver(choice, out, opt.fd_step)
     seen: dict[str, list[int]] = {}
     for dv in opt.design_variables:
         path, units, index, key = resolve_design_variable(dv.name)
@@ -185,9 +160,11 @@ def build_optimization_problem(config: CaseConfig, recorder_path: str | Path | N
                              ref0=[t[2] for t in items], ref=[t[3] for t in items])
     obj_path, obj_units = OBJECTIVES[opt.objective]
     model.add_objective(obj_path, units=obj_units, ref=opt.objective_ref)
-    for name, lo, up, ref in constraint_specs(config):
+    margin = choice.feasibility_tol  # tightened by the optimizer's tolerance (module docstring)
+    for name, lo, up, ref in specs:
         path, units = CONSTRAINTS[name]
-        model.add_constraint(path, lower=lo, upper=up, units=units, ref=ref)
+        model.add_constraint(path, lower=None if lo is None else lo + margin * ref,
+                             upper=None if up is None else up - margin * ref, units=units, ref=ref)
     model.approx_totals(method="fd", step=opt.fd_step, step_calc="rel_avg", form=opt.fd_form)
     if recorder_path is not None:
         prob.driver.add_recorder(om.SqliteRecorder(str(recorder_path)))
@@ -221,16 +198,14 @@ def _worst_violation(prob: om.Problem, config: CaseConfig) -> float:
     return worst
 
 
-FEASIBILITY_TOL = 1e-3  # worst scaled constraint violation taken as feasible
-
-
 def _best_design(history: list[dict], config: CaseConfig) -> tuple[dict | None, float]:
-    """The best evaluated design: lowest objective among the feasible ones, else the least
-    infeasible. (The model's last state may be a line-search or failed point.)"""
+    """The best evaluated design: lowest objective among the feasible ones (no constraint
+    violated, by the case's own bounds), else the least infeasible. (The model's last state
+    may be a line-search or failed point.)"""
     ok = [r for r in history if not r.get("failed")]
     if not ok:
         return None, float("inf")
-    feasible = [r for r in ok if r["worst_violation"] <= FEASIBILITY_TOL]
+    feasible = [r for r in ok if r["worst_violation"] <= 0.0]
     best = min(feasible, key=lambda r: r["objective"]) if feasible else min(ok, key=lambda r: r["worst_violation"])
     return {dv.name: best[dv.name] for dv in config.optimize.design_variables}, best["worst_violation"]
 
@@ -242,13 +217,19 @@ def optimized_config(config: CaseConfig, design: dict) -> CaseConfig:
 
 
 def optimize(path_or_config, out_dir: str | Path | None = None, *, verbose: bool = True) -> OptimizationResult:
-    """Run the case's optimisation; write the optimum's summary, plots, case file and history."""
+    """Run the case's optimisation; write the optimum's summary, plots, case file and history.
+
+    ``out_dir`` None: nothing is written but the optimizer's own output file, which goes in
+    a temporary folder."""
     from ..drivers.run_case import run_case
+    from ..reporting.mission_summary import constraint_table
     config = path_or_config if isinstance(path_or_config, CaseConfig) else load_case(path_or_config)
+    choice = resolve_optimizer(config.optimize)  # not installed / bad options: CaseError before set-up
     out = Path(out_dir) if out_dir is not None else None
-    if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
-    prob = build_optimization_problem(config, recorder_path=(out / "optimization.sql") if out else None)
+    work = out if out is not None else Path(tempfile.mkdtemp(prefix="tsto_optimize_"))
+    work.mkdir(parents=True, exist_ok=True)
+    prob = build_optimization_problem(config, recorder_path=(out / "optimization.sql") if out else None,
+                                      out_dir=work, choice=choice)
     history: list[dict] = []
     t0 = time.perf_counter()
     obj_path, obj_units = OBJECTIVES[config.optimize.objective]
@@ -269,52 +250,89 @@ def optimize(path_or_config, out_dir: str | Path | None = None, *, verbose: bool
                       f"t = {row['time_s']:6.1f} s", flush=True)
 
     driver = prob.driver
-    if isinstance(driver, BackoffScipyOptimizeDriver):
-        driver.on_evaluation = on_evaluation
+    driver.on_evaluation = on_evaluation
     if verbose:
         names = ", ".join(dv.name for dv in config.optimize.design_variables)
-        print(f"tsto optimize {config.case.name}: {config.optimize.driver.upper()} over {names}", flush=True)
-    driver_result = prob.run_driver()
+        print(f"tsto optimize {config.case.name}: {choice.label} over {names}", flush=True)
+    try:
+        converged = bool(prob.run_driver().success)
+    except OptimizationAborted as exc:
+        converged = False
+        driver.aborted = driver.aborted or str(exc)
     wall = time.perf_counter() - t0
+    # OpenMDAO's counters skip the finite-difference runs: each gradient is one run per
+    # design-variable entry (two for central differences), plus the one-sided retakes' runs
+    n_dv = sum(meta["size"] for meta in prob.model.get_design_vars().values())
+    model_runs = (len(history) + driver.fallback_runs
+                  + driver.gradient_evaluations * n_dv * (2 if config.optimize.fd_form == "central" else 1))
     design, violation = _best_design(history, config)
     if design is None:  # nothing evaluated successfully after the start: keep the last point
         design, violation = _design_values(prob, config), _worst_violation(prob, config)
-    success = bool(driver_result.success) and violation <= FEASIBILITY_TOL
-    iterations = int(getattr(getattr(driver, "_scipy_optimize_result", None), "nit", driver.iter_count))
+    iterations = _iterations(driver, choice, work)
 
-    # the optimum as a case file of its own, re-run through the ordinary path
+    # the optimum as a case file of its own, re-run through the ordinary path and checked
+    # as `tsto run optimum.toml` checks it
     best = optimized_config(config, design)
     result_case = None
-    summary: dict = {}
     if out is not None:
         result_case = out / "optimum.toml"
         result_case.write_text(dump_case(best, header=(
             f"Optimum of case '{config.case.name}' found by tsto optimize "
-            f"({config.optimize.driver.upper()}, {len(history)} evaluations, {wall:.1f} s).")))
+            f"({choice.label}, {len(history)} evaluations, {wall:.1f} s).")))
     final = run_case(best, out)
     summary = final.summary
-    summary["optimization"] = {"success": success, "driver": config.optimize.driver, "iterations": iterations,
-                               "evaluations": len(history), "failed_evaluations": len(getattr(driver, "failures", [])),
-                               "wall_time_s": wall, "worst_violation": violation, "design": design}
+    failed_checks = [row["name"] for row in constraint_table(summary, best) if not row["passed"]]
+    if final.error:
+        failed_checks.append(f"the optimum cannot be analysed: {final.error}")
+    if driver.aborted:
+        message = f"stopped: {driver.aborted}"
+    elif not converged:
+        message = "the optimizer did not converge" + (f" ({driver.message})" if getattr(driver, "message", "") else "")
+    elif failed_checks:
+        message = "did not converge: the optimum fails " + "; ".join(failed_checks)
+    else:
+        message = ""
+    success = not message
+    n_failed = len([r for r in history if r.get("failed")])
+    summary["optimization"] = {
+        "success": success, "message": message, "driver": choice.algorithm.library,
+        "algorithm": choice.algorithm.name, "iterations": iterations, "evaluations": len(history),
+        "failed_evaluations": n_failed, "gradient_evaluations": driver.gradient_evaluations,
+        "failed_gradients": len(driver.failures) - n_failed, "one_sided_gradients": driver.one_sided_gradients,
+        "model_runs": model_runs,
+        "wall_time_s": wall, "worst_violation": violation, "feasibility_tolerance": choice.feasibility_tol,
+        "design": design}
     if out is not None:
         write_summary(summary, out)
         _write_history(history, out / "optimization_history.csv")
         from ..reporting.optimization_plots import plot_convergence
-        plot_convergence(history, out / "convergence.png", title=config.case.name)
+        plot_convergence(history, out / "convergence.png", title=f"{config.case.name} ({choice.label})")
     lines = [f"  {k:<40}{v:>14.6g}" for k, v in design.items()]
     report = "\n\n".join([
         final.report,
         "Optimum design variables\n" + "-" * 56 + "\n" + "\n".join(lines),
-        format_table("Optimisation", {"success": success, "iterations": iterations,
-                                      "model evaluations": len(history),
-                                      "failed evaluations": len(getattr(driver, "failures", [])),
+        format_table("Optimisation", {"optimizer": choice.label, "success": success,
+                                      "iterations": "n/a" if iterations is None else iterations,
+                                      "model evaluations": len(history), "failed evaluations": n_failed,
+                                      "gradient evaluations": driver.gradient_evaluations,
+                                      "of them one-sided (a side fails)": driver.one_sided_gradients,
+                                      "model runs (with finite differences)": model_runs,
                                       "worst constraint violation": violation, "wall time [s]": wall,
                                       "objective": summary.get("upper_stage", {}).get("propellant_mass_fraction",
-                                                                                      float("nan"))})])
+                                                                                      float("nan"))})]
+        + ([f"Not a success: {message}"] if message else []))
     return OptimizationResult(success=success, report=report, summary=summary, design=design, history=history,
                               wall_time=wall, iterations=iterations, evaluations=len(history),
-                              failures=list(getattr(driver, "failures", [])), problem=prob,
+                              gradient_evaluations=driver.gradient_evaluations, model_runs=model_runs,
+                              failures=list(driver.failures), message=message, problem=prob,
                               optimum_case=result_case)
+
+
+def _iterations(driver, choice: OptimizerChoice, work: Path) -> int | None:
+    """The optimizer's own iteration count."""
+    if isinstance(driver, (BackoffScipyOptimizeDriver, IpoptDriver)):
+        return driver.iterations
+    return choice.iterations_from_output(work)
 
 
 def _write_history(history: list[dict], path: Path) -> None:

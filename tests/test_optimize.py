@@ -1,0 +1,321 @@
+"""Optimizers (issue 13): choice by library and algorithm, options, availability, failed
+points and gradients, one bookkeeping for every driver, one feasibility tolerance.
+
+IPOPT (PyPI cyipopt-wheels, installed by `make test`) runs for real; pyOptSparse tests skip
+when it is not importable (it has no PyPI wheel)."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import openmdao.api as om
+import pytest
+
+from tsto_mdo.case import CaseError, dump_case, load_case
+from tsto_mdo.cli import main as cli_main
+from tsto_mdo.drivers.optimize import build_optimization_problem, optimize
+from tsto_mdo.drivers.optimizer_drivers import (BackoffScipyOptimizeDriver, BookkeepingPyOptSparseDriver,
+                                                IpoptDriver, OptimizationAborted)
+from tsto_mdo.drivers.optimizers import resolve_optimizer
+
+CASES = Path(__file__).resolve().parents[1] / "cases"
+BASE = (CASES / "optimize_baseline.toml").as_posix()
+
+
+def _has(module: str) -> bool:
+    try:
+        __import__(module)
+        return True
+    except ImportError:
+        return False
+
+
+needs_ipopt = pytest.mark.skipif(not _has("cyipopt"), reason="cyipopt not installed (pip install 'tsto-mdo[opt]')")
+needs_pyoptsparse = pytest.mark.skipif(not _has("pyoptsparse"), reason="pyOptSparse not installed")
+
+
+def _case(tmp_path, body: str, name="c.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(f'extends = "{BASE}"\n' + body)
+    return path
+
+
+# ----------------------------------------------------------------- choosing the optimizer
+def test_library_algorithm_and_the_old_names(tmp_path):
+    def choice(body):
+        return resolve_optimizer(load_case(_case(tmp_path, "[optimize]\n" + body)).optimize)
+
+    old = choice('driver = "slsqp"\n')  # the old spelling: SciPy + SLSQP
+    assert (old.algorithm.library, old.algorithm.name) == ("scipy", "SLSQP")
+    assert old.settings == {"maxiter": 30, "tol": 1e-4}
+    cob = choice('driver = "cobyla"\n')
+    assert (cob.algorithm.name, cob.settings["catol"]) == ("COBYLA", 1e-4)  # its constraint tolerance
+    assert choice('driver = "scipy"\nalgorithm = "slsqp"\n').algorithm.name == "SLSQP"
+    with pytest.raises(CaseError, match="offers SLSQP, COBYLA"):
+        choice('driver = "scipy"\nalgorithm = "IPOPT"\n')
+    with pytest.raises(CaseError, match="contradicts driver = 'slsqp'"):
+        choice('driver = "slsqp"\nalgorithm = "COBYLA"\n')
+    with pytest.raises(CaseError, match="not an option of SciPy SLSQP; allowed: eps, finite_diff_rel_step, ftol"):
+        choice('driver = "scipy"\n[optimize.options]\nacc = 1e-6\n')
+    with pytest.raises(CaseError, match="set by tsto optimize itself"):
+        choice('driver = "scipy"\n[optimize.options]\nmaxiter = 5\n')
+    with pytest.raises(CaseError, match="optimize.options.x = \\[1\\]: expected a finite number"):
+        choice('[optimize.options]\nx = [1]\n')
+    # the options table survives dump_case -> load_case (optimum.toml)
+    cfg = load_case(_case(tmp_path, '[optimize]\ndriver = "scipy"\n[optimize.options]\nftol = 1e-7\n'))
+    back = tmp_path / "back.toml"
+    back.write_text(dump_case(cfg))
+    assert load_case(back).optimize.options == {"ftol": 1e-7}
+    assert resolve_optimizer(cfg.optimize).settings["ftol"] == 1e-7
+
+
+@needs_ipopt
+def test_ipopt_options_are_checked_by_ipopt(tmp_path, capsys):
+    cfg = load_case(_case(tmp_path, '[optimize]\ndriver = "ipopt"\n[optimize.options]\n'
+                                    'mu_strategy = "adaptive"\nbound_push = 1\nhonor_original_bounds = true\n'))
+    c = resolve_optimizer(cfg.optimize)
+    assert c.algorithm.name == "IPOPT"
+    # IPOPT's own names; a TOML integer for a real option becomes a real, true -> "yes"
+    assert c.settings == {"max_iter": 30, "tol": 1e-4, "constr_viol_tol": 1e-4, "mu_strategy": "adaptive",
+                          "bound_push": 1.0, "honor_original_bounds": "yes"}
+    assert isinstance(c.settings["bound_push"], float)
+    bad = _case(tmp_path, '[optimize]\ndriver = "ipopt"\n[optimize.options]\nprint_level = 99\n', "bad.toml")
+    assert cli_main(["optimize", str(bad), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "optimize.options.print_level = 99" in err and "0 <= (5) <= 12" in err  # IPOPT's range
+    bad.write_text(f'extends = "{BASE}"\n[optimize]\ndriver = "ipopt"\n[optimize.options]\n'
+                   '"Major iterations limit" = 3\n')
+    assert cli_main(["optimize", str(bad), "--out", str(tmp_path / "o")]) == 2
+    assert "It is not a valid option" in capsys.readouterr().err
+
+
+@needs_pyoptsparse
+def test_pyoptsparse_options_are_named_per_algorithm(tmp_path, capsys):
+    def choice(body):
+        return resolve_optimizer(load_case(_case(tmp_path, '[optimize]\ndriver = "pyoptsparse"\n' + body)).optimize)
+
+    assert choice('algorithm = "SLSQP"\n').settings == {"MAXIT": 30, "ACC": 1e-4}
+    assert choice('algorithm = "IPOPT"\n').settings == {"max_iter": 30, "tol": 1e-4, "constr_viol_tol": 1e-4}
+    assert choice('algorithm = "CONMIN"\n').settings == {"ITMAX": 30, "DELFUN": 1e-4}
+    # SNOPT's names are not SLSQP's (pyOptSparse itself says so)
+    bad = _case(tmp_path, '[optimize]\ndriver = "pyoptsparse"\nalgorithm = "SLSQP"\n[optimize.options]\n'
+                          '"Major iterations limit" = 3\n', "bad.toml")
+    assert cli_main(["optimize", str(bad), "--out", str(tmp_path / "o")]) == 2
+    assert "not a valid SLSQP option" in capsys.readouterr().err
+
+
+# ------------------------------------------------- not installed: exit 2 before the set-up
+@pytest.fixture
+def no_setup(monkeypatch):
+    """Building the Mission fails the test: the check must come first."""
+    def boom(*args, **kwargs):
+        raise AssertionError("the model was set up before the optimizer was checked")
+    monkeypatch.setattr("tsto_mdo.drivers.optimize.Mission", boom)
+
+
+@pytest.mark.parametrize("body,module,says", [
+    ('driver = "ipopt"\n', "cyipopt", "pip install 'tsto-mdo[opt]'"),
+    ('driver = "pyoptsparse"\nalgorithm = "IPOPT"\n', "pyoptsparse", "github.com/mdolab/pyoptsparse"),
+    ('driver = "snopt"\n', "pyoptsparse", "needs pyOptSparse"),
+])
+def test_missing_optimizer_exits_2_with_what_to_install(tmp_path, capsys, monkeypatch, no_setup, body, module, says):
+    monkeypatch.setitem(sys.modules, module, None)  # import -> ImportError, as on a machine without it
+    path = _case(tmp_path, "[optimize]\n" + body)
+    assert cli_main(["optimize", str(path), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert says in err and "Traceback" not in err
+
+
+@needs_pyoptsparse
+def test_optimizer_missing_from_the_pyoptsparse_build_exits_2(tmp_path, capsys, no_setup):
+    import pyoptsparse
+    try:
+        pyoptsparse.OPT("SNOPT")
+        pytest.skip("this pyOptSparse has SNOPT")
+    except Exception:
+        pass
+    path = _case(tmp_path, '[optimize]\ndriver = "snopt"\n')
+    assert cli_main(["optimize", str(path), "--out", str(tmp_path / "o")]) == 2
+    assert "was built without it (SNOPT is licensed" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------ failed points and gradients
+class _Cliff(om.ExplicitComponent):
+    """f = (x - 3)^2 and g = x, undefined (AnalysisError) for x > edge."""
+
+    def initialize(self):
+        self.options.declare("edge", 3.5)
+
+    def setup(self):
+        self.add_input("x", 0.0)
+        self.add_output("f", 0.0)
+        self.add_output("g", 0.0)
+        self.declare_partials("*", "x")
+
+    def compute(self, inputs, outputs):
+        if inputs["x"][0] > self.options["edge"]:
+            raise om.AnalysisError("beyond the cliff")
+        outputs["f"] = (inputs["x"][0] - 3.0) ** 2
+        outputs["g"] = inputs["x"][0]
+
+    def compute_partials(self, inputs, partials):
+        partials["f", "x"] = 2.0 * (inputs["x"][0] - 3.0)
+        partials["g", "x"] = 1.0
+
+
+def _cliff(driver, edge=3.5, constraint=False, fd=None):
+    prob = om.Problem(reports=False)
+    prob.model.add_subsystem("c", _Cliff(edge=edge), promotes=["*"])
+    prob.model.add_design_var("x", lower=0.0, upper=10.0)
+    prob.model.add_objective("f")
+    if constraint:
+        prob.model.add_constraint("g", upper=4.0)
+    if fd is not None:
+        prob.model.approx_totals(method="fd", step=fd, form="central")
+    prob.driver = driver
+    evaluations = []
+    driver.on_evaluation = lambda failed=None: evaluations.append(failed)
+    prob.setup()
+    prob.set_val("x", 0.0)
+    return prob, evaluations
+
+
+DRIVERS = {
+    "scipy SLSQP": lambda: BackoffScipyOptimizeDriver(optimizer="SLSQP", maxiter=50, tol=1e-8, disp=False),
+    "ipopt": pytest.param(lambda: IpoptDriver(), marks=needs_ipopt),
+    "pyoptsparse SLSQP": pytest.param(lambda: BookkeepingPyOptSparseDriver(optimizer="SLSQP", print_results=False),
+                                      marks=needs_pyoptsparse),
+    "pyoptsparse IPOPT": pytest.param(lambda: BookkeepingPyOptSparseDriver(optimizer="IPOPT", print_results=False),
+                                      marks=needs_pyoptsparse),
+}
+
+
+@pytest.mark.parametrize("make", DRIVERS.values(), ids=DRIVERS.keys())
+def test_every_driver_backs_off_the_cliff_and_counts_it(make, tmp_path, monkeypatch):
+    """The first step from x = 0 along -f' = 6 lands past the cliff at 3.5: the driver records
+    the failure, the optimizer backs off and still finds x = 3."""
+    monkeypatch.chdir(tmp_path)  # pyOptSparse's default output folder would land here
+    driver = make()
+    if isinstance(driver, BookkeepingPyOptSparseDriver):
+        (tmp_path / "out").mkdir()  # (SLSQP's Fortran aborts the process if it cannot open its file)
+        driver.options["output_dir"] = str(tmp_path / "out")
+    prob, evaluations = _cliff(driver)
+    prob.run_driver()
+    assert prob.get_val("x")[0] == pytest.approx(3.0, abs=1e-3)
+    failed = [e for e in evaluations if e]
+    assert failed and all("beyond the cliff" in e for e in failed)
+    assert driver.failures == failed  # no gradient failed
+    assert driver.gradient_evaluations >= 2 and len(evaluations) > driver.gradient_evaluations // 2
+
+
+def test_scipy_failed_point_is_infeasible_not_the_last_good_constraints():
+    """At a failed point SLSQP gets every constraint violated (g(x) < 0 in SciPy's sign),
+    never the feasible values of the last good point."""
+    driver = BackoffScipyOptimizeDriver(optimizer="SLSQP", disp=False)
+    prob, evaluations = _cliff(driver, constraint=True)
+    prob.run_driver()  # a full run sets up SciPy's constraint bookkeeping
+    good = driver._confunc(np.array([3.0]), "g", False, 0)  # x = 3 (unscaled): 4 - 3 = 1 > 0
+    assert good == pytest.approx(1.0)
+    f_good = driver._objfunc(np.array([3.0]))
+    assert driver._confunc(np.array([3.8]), "g", False, 0) == -1.0  # x = 3.8 fails: infeasible
+    assert evaluations[-1] == "'c' <class _Cliff>: Error calling compute(), beyond the cliff"
+    assert driver._objfunc(np.array([3.8])) == pytest.approx(f_good + 1.0 + abs(f_good))
+    with pytest.raises(OptimizationAborted, match="gradient at a point that failed"):
+        driver._gradfunc(np.array([3.8]))
+
+
+@pytest.mark.parametrize("make", [DRIVERS["scipy SLSQP"], DRIVERS["ipopt"]], ids=["scipy SLSQP", "ipopt"])
+def test_gradient_next_to_the_cliff_is_one_sided_not_reused(make):
+    """Minimum at the cliff's edge (x = 3, edge 3.0005): a central step of 0.01 there steps
+    over it. The gradient is taken again one-sided (from the left), not copied from the
+    last good point, and the optimizer converges at the edge."""
+    driver = make()
+    driver.fallback_step = 1e-4  # scaled: x in [0, 10] -> 1e-3
+    prob, evaluations = _cliff(driver, edge=3.0005, fd=0.01)
+    prob.run_driver()
+    assert driver.one_sided_gradients >= 1 and driver.aborted is None
+    assert any(f.startswith("gradient: ") and "beyond the cliff" in f for f in driver.failures)
+    assert prob.get_val("x")[0] == pytest.approx(3.0, abs=2e-3)
+
+
+def test_gradient_that_cannot_be_taken_stops_the_run():
+    """If neither side can be analysed the run stops with the reason (no stale gradient)."""
+    driver = DRIVERS["scipy SLSQP"]()
+    driver.fallback_step = 0.05  # 0.5 in x: both sides of x = 3 fail past 3.0005 ... only the right
+    prob, _ = _cliff(driver, edge=3.0005, fd=0.01)
+
+    def both_sides_fail(of, x0):
+        raise om.AnalysisError("design variable entry 0: the model fails on both sides")
+    driver._one_sided_totals = both_sides_fail
+    with pytest.raises(OptimizationAborted, match="both sides"):
+        prob.run_driver()
+    assert driver.aborted.startswith("a finite-difference step of the gradient failed")
+
+
+# ----------------------------------------------------------- one feasibility tolerance
+def test_optimizer_bounds_are_tightened_by_its_tolerance(tmp_path):
+    """The optimizer converges to within `tolerance` (ref units) of its bounds, so it is given
+    bounds that much inside the case's: its optimum then passes the strict checks."""
+    cfg = load_case(_case(tmp_path, "[optimize]\ntolerance = 2e-4\n"))
+    prob = build_optimization_problem(cfg, out_dir=tmp_path / "o")
+    prob.final_setup()
+    cons = prob.model.get_constraints()
+    runway = cons["first_stage:downrange_at_landing"]
+    assert runway["upper"] == pytest.approx(-2e-3) and runway["units"] == "km"  # 2 m short of the runway
+    assert cons["upper_stage:propellant_remaining"]["lower"] == pytest.approx(2e-3)  # 2 g left [kg]
+
+
+# ---------------------------------------------------------------- optimize_baseline runs
+def _short(tmp_path, body, iterations=3):
+    return _case(tmp_path, f"[optimize]\n{body}max_iterations = {iterations}\n")
+
+
+@pytest.mark.parametrize("body,algorithm,out_file", [
+    ('driver = "ipopt"\n', "IPOPT", "IPOPT.out"),
+    pytest.param('driver = "pyoptsparse"\nalgorithm = "SLSQP"\n', "SLSQP", "SLSQP.out", marks=needs_pyoptsparse),
+    pytest.param('driver = "pyoptsparse"\nalgorithm = "IPOPT"\n', "IPOPT", "IPOPT.out", marks=needs_pyoptsparse),
+], ids=["ipopt", "pyoptsparse SLSQP", "pyoptsparse IPOPT"])
+def test_short_run_bookkeeping_is_the_same_for_every_driver(tmp_path, monkeypatch, body, algorithm, out_file):
+    """Three iterations of optimize_baseline: history, counts, iterations from the optimizer
+    itself, its output file under --out (not the working directory), and an honest 'not a
+    success' for a run stopped by the iteration limit."""
+    if algorithm == "IPOPT" and not _has("cyipopt"):
+        pytest.skip("cyipopt not installed")
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "out"
+    res = optimize(_short(tmp_path, body), out, verbose=False)
+    assert (out / out_file).stat().st_size > 500
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c.toml", "out"]  # nothing in the cwd
+    assert res.iterations == 3
+    hist = (out / "optimization_history.csv").read_text().splitlines()
+    assert len(hist) == res.evaluations + 1 and res.evaluations >= 4
+    assert res.summary["optimization"]["evaluations"] == res.evaluations
+    assert res.gradient_evaluations >= 3
+    assert res.model_runs >= res.evaluations + 12 * res.gradient_evaluations  # central FD, 6 variables
+    assert (out / "convergence.png").stat().st_size > 10_000
+    assert not res.success and "did not converge" in res.message
+    # the best feasible evaluated design is the one reported (feasible: no violation)
+    rows = [r for r in res.history if not r["failed"] and r["worst_violation"] <= 0.0]
+    if rows:
+        best = min(rows, key=lambda r: r["objective"])
+        assert res.design["staging_flight_path_angle_deg"] == best["staging_flight_path_angle_deg"]
+
+
+@needs_ipopt
+@pytest.mark.slow
+def test_ipopt_optimum_of_the_baseline_passes_the_strict_checks(tmp_path):
+    res = optimize(_case(tmp_path, '[optimize]\ndriver = "ipopt"\n'), tmp_path / "out", verbose=False)
+    s = res.summary
+    assert res.success, res.report
+    assert all(row["passed"] for row in s["constraints"])  # as `tsto run optimum.toml` checks
+    assert s["return"]["downrange_at_landing_km"] <= 0.0 and s["upper_stage"]["propellant_remaining_kg"] >= 0.0
+    assert s["upper_stage"]["orbit"]["reached"]
+    # the optimum SciPy SLSQP finds too (PMF 0.90459 on this model), reproducibly from optimum.toml
+    assert s["upper_stage"]["propellant_mass_fraction"] == pytest.approx(0.90459, abs=5e-5)
+    from tsto_mdo.drivers.run_case import run_case
+    again = run_case(load_case(res.optimum_case), plots=False).summary
+    assert again["upper_stage"]["propellant_mass_fraction"] == pytest.approx(
+        s["upper_stage"]["propellant_mass_fraction"], rel=1e-12)
+    assert res.iterations < 30 and len((tmp_path / "out" / "optimization_history.csv").read_text().splitlines()) \
+        == res.evaluations + 1
