@@ -195,13 +195,7 @@ def test_optimize_case_errors(tmp_path, capsys):
     assert cli_main(["optimize", str(bad), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert "unknown name 'wing_span'" in err and "wing.panels[i].span_m" in err
-    try:
-        import pyoptsparse  # noqa: F401
-    except ImportError:
-        ipopt = tmp_path / "ipopt.toml"
-        ipopt.write_text(f'extends = "{base}"\n[optimize]\ndriver = "ipopt"\n')
-        assert cli_main(["optimize", str(ipopt), "--out", str(tmp_path / "o2")]) == 2
-        assert "needs pyOptSparse" in capsys.readouterr().err
+    # optimizers that are not installed: tests/test_optimize.py
 
 
 def test_steering_end_angle_through_the_mission_and_as_design_variable(tmp_path, capsys):

@@ -333,7 +333,10 @@ class IpoptDriver(_Bookkeeping, Driver):
         nlp = cyipopt.Problem(n=len(x0), m=len(cl), problem_obj=Callbacks(), lb=lb, ub=ub, cl=cl, cu=cu)
         for key, value in {**self.DEFAULTS, **self.opt_settings}.items():
             nlp.add_option(key, value)
-        x, info = nlp.solve(x0)
+        try:
+            x, info = nlp.solve(x0)
+        finally:
+            nlp.close()  # IPOPT writes its output file out when it is freed
         self.status, self.message = int(info["status"]), info["status_msg"].decode() \
             if isinstance(info["status_msg"], bytes) else str(info["status_msg"])
         if self.aborted:
