@@ -78,8 +78,7 @@ def _make_driver(choice: OptimizerChoice, out_dir: Path, fd_step: float = 1e-3):
     if a.library == "scipy":
         driver = BackoffScipyOptimizeDriver(optimizer=a.name, maxiter=settings.pop(a.max_iterations),
                                             tol=settings.pop(a.tolerance), disp=False)
-        settings.pop(a.feasibility, None) if a.feasibility == a.tolerance else None
-        driver.opt_settings.update(settings)
+        driver.opt_settings.update(settings)  # the rest (COBYLA's catol, the case's options)
     elif a.library == "ipopt":
         driver = IpoptDriver()
         driver.opt_settings.update(settings)
@@ -87,7 +86,7 @@ def _make_driver(choice: OptimizerChoice, out_dir: Path, fd_step: float = 1e-3):
     else:
         driver = BookkeepingPyOptSparseDriver(optimizer=a.name, print_results=False, output_dir=str(out_dir))
         driver.opt_settings.update(settings)  # the driver itself puts the output file in output_dir
-    driver.fallback_step = fd_step  # design variables are scaled to [0, 1]: 1e-3 of the range
+    driver.fallback_step = fd_step  # in scaled design variables ([0, 1] over the bounds by default)
     return driver
 
 

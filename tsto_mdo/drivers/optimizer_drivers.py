@@ -275,7 +275,8 @@ class IpoptDriver(_Bookkeeping, Driver):
     count (its intermediate callback); ``status``/``message``: its exit status."""
 
     DEFAULTS = {"hessian_approximation": "limited-memory", "nlp_scaling_method": "user-scaling",
-                "linear_solver": "mumps", "print_level": 0, "file_print_level": 5, "sb": "yes"}  # sb: no banner
+                "linear_solver": "mumps", "print_level": 0, "file_print_level": 5, "print_user_options": "yes",
+                "sb": "yes"}  # sb: no banner
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
