@@ -242,7 +242,6 @@ def test_gradient_next_to_the_cliff_is_one_sided_not_reused(make):
 def test_gradient_that_cannot_be_taken_stops_the_run():
     """If neither side can be analysed the run stops with the reason (no stale gradient)."""
     driver = DRIVERS["scipy SLSQP"]()
-    driver.fallback_step = 0.05  # 0.5 in x: both sides of x = 3 fail past 3.0005 ... only the right
     prob, _ = _cliff(driver, edge=3.0005, fd=0.01)
 
     def both_sides_fail(of, x0):
@@ -302,20 +301,67 @@ def test_short_run_bookkeeping_is_the_same_for_every_driver(tmp_path, monkeypatc
         assert res.design["staging_flight_path_angle_deg"] == best["staging_flight_path_angle_deg"]
 
 
-@needs_ipopt
-@pytest.mark.slow
-def test_ipopt_optimum_of_the_baseline_passes_the_strict_checks(tmp_path):
-    res = optimize(_case(tmp_path, '[optimize]\ndriver = "ipopt"\n'), tmp_path / "out", verbose=False)
+# design variables a little off the optimum of optimize_baseline (PMF 0.904596 on this model)
+NEAR_OPTIMUM = {"staging_flight_path_angle_deg": 82.0, "first_stage.propellant_mass_kg": 34360.0,
+                "upper_stage.propellant_mass_kg": 5391.4, "upper_stage.steering[0].aoa_deg": -41.74,
+                "upper_stage.steering[0].duration_s": 171.8, "upper_stage.steering[1].aoa_deg": 3.10}
+
+
+def _near_optimum(driver: str):
+    from tsto_mdo.case import with_overrides
+    from tsto_mdo.groups.mission import resolve_design_variable
+    keys = {resolve_design_variable(k)[3]: v for k, v in NEAR_OPTIMUM.items()}
+    return with_overrides(load_case(BASE), {**keys, "optimize.driver": driver})
+
+
+def _check_optimum(res, out: Path):
     s = res.summary
     assert res.success, res.report
     assert all(row["passed"] for row in s["constraints"])  # as `tsto run optimum.toml` checks
     assert s["return"]["downrange_at_landing_km"] <= 0.0 and s["upper_stage"]["propellant_remaining_kg"] >= 0.0
     assert s["upper_stage"]["orbit"]["reached"]
-    # the optimum SciPy SLSQP finds too (PMF 0.90459 on this model), reproducibly from optimum.toml
-    assert s["upper_stage"]["propellant_mass_fraction"] == pytest.approx(0.90459, abs=5e-5)
+    assert s["upper_stage"]["propellant_mass_fraction"] == pytest.approx(0.904596, abs=3e-6)
     from tsto_mdo.drivers.run_case import run_case
-    again = run_case(load_case(res.optimum_case), plots=False).summary
+    again = run_case(load_case(res.optimum_case), plots=False).summary  # reproducible from optimum.toml
     assert again["upper_stage"]["propellant_mass_fraction"] == pytest.approx(
         s["upper_stage"]["propellant_mass_fraction"], rel=1e-12)
-    assert res.iterations < 30 and len((tmp_path / "out" / "optimization_history.csv").read_text().splitlines()) \
-        == res.evaluations + 1
+    assert len((out / "optimization_history.csv").read_text().splitlines()) == res.evaluations + 1
+
+
+@needs_ipopt
+def test_ipopt_from_near_the_optimum_converges_and_passes_the_strict_checks(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    res = optimize(_near_optimum("ipopt"), tmp_path / "out", verbose=False)
+    _check_optimum(res, tmp_path / "out")
+    assert 1 <= res.iterations <= 8 and res.summary["optimization"]["algorithm"] == "IPOPT"
+    assert "EXIT: Optimal Solution Found" in (tmp_path / "out" / "IPOPT.out").read_text()
+    assert [p.name for p in tmp_path.iterdir()] == ["out"]
+
+
+def test_converged_optimizer_whose_optimum_fails_the_checks_is_not_a_success(tmp_path, monkeypatch):
+    """SLSQP converges from near the optimum; the re-run of its optimum is made to land 1 m
+    past the runway (as a model whose re-run differs from the optimizer's evaluation would):
+    the run must say it did not converge, naming the check."""
+    import tsto_mdo.drivers.run_case as run_case_module
+    real = run_case_module.run_case
+
+    def one_metre_long(config, out=None, **kw):
+        result = real(config, out, **kw)
+        result.summary["return"]["downrange_at_landing_km"] = 1e-3
+        return result
+    monkeypatch.setattr(run_case_module, "run_case", one_metre_long)
+    res = optimize(_near_optimum("scipy"), tmp_path / "out", verbose=False)
+    assert res.iterations is not None and res.iterations <= 5  # SLSQP itself reports convergence
+    assert not res.success
+    assert res.message == "did not converge: the optimum fails downrange at landing [km] <= 0"
+    assert res.summary["optimization"]["message"] == res.message and "Not a success" in res.report
+
+
+@needs_ipopt
+@pytest.mark.slow
+def test_ipopt_optimum_of_the_baseline_passes_the_strict_checks(tmp_path):
+    """From the baseline's own start (bench_optimize.py: 20 iterations, 2 failed points, one
+    gradient retaken one-sided), to the optimum SciPy SLSQP finds too."""
+    res = optimize(_case(tmp_path, '[optimize]\ndriver = "ipopt"\n'), tmp_path / "out", verbose=False)
+    _check_optimum(res, tmp_path / "out")
+    assert res.iterations < 30 and res.summary["optimization"]["failed_evaluations"] >= 1
