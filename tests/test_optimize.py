@@ -365,3 +365,21 @@ def test_ipopt_optimum_of_the_baseline_passes_the_strict_checks(tmp_path):
     res = optimize(_case(tmp_path, '[optimize]\ndriver = "ipopt"\n'), tmp_path / "out", verbose=False)
     _check_optimum(res, tmp_path / "out")
     assert res.iterations < 30 and res.summary["optimization"]["failed_evaluations"] >= 1
+
+
+@pytest.mark.parametrize("key,name,text,count", [
+    ("ipopt:IPOPT", "IPOPT.out", "Number of Iterations....: 7\n\n  (scaled) ...\nEXIT: Optimal Solution Found.\n", 7),
+    ("pyoptsparse:SLSQP", "SLSQP.out", "     ITER =    1     OBJ =  0.3E-01\n     ITER =    2     OBJ =  0.7E-01\n"
+                                       "        NUMBER OF FUNC-CALLS:  NFUNC =   6\n", 2),
+    ("pyoptsparse:CONMIN", "CONMIN.out", "     NUMBER OF ITERATIONS =   28\n\n     OBJECTIVE FUNCTION WAS "
+                                         "EVALUATED           64  TIMES\n", 28),
+    ("pyoptsparse:PSQP", "PSQP.out", " NIT=   2  NFV=   6  NFG=   3  F=0.125000\n EXIT FROM PSQP :\n"
+                                     " NIT=   3  NFV=   6  NFG=   3  F=0.125000      ITERM=-10\n", 3),
+])
+def test_iterations_are_the_optimizers_own_count(tmp_path, key, name, text, count):
+    """Excerpts of each optimizer's output file (toy runs of pyOptSparse 2.15.1 / IPOPT 3.14):
+    the iteration count is the optimizer's, not the number of objective calls."""
+    from tsto_mdo.drivers.optimizers import ALGORITHMS, OptimizerChoice
+    (tmp_path / name).write_text(text)
+    assert OptimizerChoice(ALGORITHMS[key]).iterations_from_output(tmp_path) == count
+    assert OptimizerChoice(ALGORITHMS[key]).iterations_from_output(tmp_path / "none") is None
