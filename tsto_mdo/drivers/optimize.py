@@ -20,7 +20,11 @@ One feasibility tolerance: the optimizer converges to within ``optimize.toleranc
 ``ref`` units) of its constraint bounds, so the bounds it is given are tightened by that
 much (10 km x 1e-4 = 1 m short of the runway, 1 g of propellant left). The optimum is then
 re-run through the ordinary path and checked as ``tsto run optimum.toml`` checks it; a run
-is a success only if the optimizer converged *and* the optimum passes those checks.
+is a success only if the optimizer converged *and* the optimum passes those checks. (The
+model is not exactly a pure function of its inputs: the mass loop converges from the
+previous state to ~1e-12, which the event-driven trajectories amplify to ~1 m of landing
+downrange between repeated runs of one design, about the tightening. An optimum that lands
+on the wrong side in its re-run is reported as not converged, never as a success.)
 
 Every driver (:mod:`tsto_mdo.drivers.optimizer_drivers`) reports each evaluation, so all
 of them get the same history CSV, convergence plot, failure count and best-feasible
