@@ -173,6 +173,12 @@ class UpperStage:
     # the coast to apogee may not dip below this altitude (else AnalysisError): top of the
     # atmosphere, where the planar drag-free upper-stage model stops being valid
     coast_floor_altitude_km: float = spec(80.0, lo=0.0, hi=1000.0)
+    # burn-1 steering: "steps" = the angle-of-attack steps of `steering` (the thesis's
+    # profile); "optimal" = a linear-tangent pitch law solved on every flight for the least
+    # propellant with the coast kept above coast_floor_altitude_km
+    # (tsto_mdo/trajectory/upper_stage_guidance.py); "dymos" = the optimal-control
+    # reference (slow, needs dymos). "optimal" and "dymos" take no `steering` steps.
+    guidance: Literal["steps", "optimal", "dymos"] = spec("steps")
 
 
 # First-stage trajectory settings (thesis 3.1, 5.3, 5.4). The sub-tables are defined

@@ -57,6 +57,7 @@ functions of :mod:`tsto_mdo.trajectory.losses`.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Sequence
@@ -65,6 +66,7 @@ import numpy as np
 from openmdao.core.analysis_error import AnalysisError
 from scipy.integrate import solve_ivp
 
+from ..case import CaseError
 from ..constants import G0, R_EARTH
 from ..environment.gravity import gravity_scalar
 from ..physics.orbits import (MU_EQ314, InPlaneState, VelocityTriangle, apsides_scalar,
@@ -73,6 +75,7 @@ from ..physics.orbits import (MU_EQ314, InPlaneState, VelocityTriangle, apsides_
 from .history import History
 from .losses import DeltaVBudget, gravity_loss_rate, steering_loss_rate, tsiolkovsky_delta_v
 from .states import StageThrust, StagingState
+from .upper_stage_guidance import LinearTangentSteering, solve_linear_tangent
 
 # Integration tolerances: tight, so that event times and hence the propellant remaining
 # are smooth to ~1e-9 relative, which finite-difference partials need.
@@ -83,6 +86,7 @@ HISTORY_DT = 2.0  # history sample spacing [s]
 HOLD = object()  # burn-2 steering marker: alpha that holds gamma (constant-altitude burn)
 SIN_HOLD_MAX = math.sin(math.radians(60.0))  # steering limit of the hold [-]
 ORBIT_TOLERANCE = 5e3  # apogee and perigee within this of the target count as reached [m]
+GUIDANCE_MODES = ("steps", "optimal", "dymos")
 
 
 @dataclass(frozen=True)
@@ -102,8 +106,16 @@ class UpperStageInputs:
     steering_end_gamma: tuple[float, ...] = ()
     northbound: bool = True  # launch azimuth solution of Eq. 3.23
     coast_floor_altitude: float = 80e3  # falling below this while coasting is an AnalysisError [m]
+    # burn-1 steering: "steps" (the steps above), "optimal" (linear-tangent law solved per
+    # flight, upper_stage_guidance.py) or "dymos" (optimal control, upper_stage_dymos.py)
+    guidance: str = "steps"
 
     def __post_init__(self):
+        if self.guidance not in GUIDANCE_MODES:
+            raise ValueError(f"guidance = {self.guidance!r}: allowed values are {', '.join(GUIDANCE_MODES)}")
+        if self.guidance != "steps" and self.steering_aoa:
+            raise ValueError(f"guidance = {self.guidance!r} chooses its own steering: give no steering "
+                             f"steps ({len(self.steering_aoa)} given)")
         _positive("dry_mass", self.dry_mass)
         _positive("propellant_mass", self.propellant_mass)
         if not self.payload_mass >= 0.0:
@@ -146,7 +158,7 @@ class UpperStageInputs:
                    steering_duration=tuple(s.duration_s for s in upper.steering),
                    steering_end_gamma=steering_end_gamma(upper.steering),
                    northbound=mission.launch_heading == "north",
-                   coast_floor_altitude=upper.coast_floor_altitude_km * 1e3)
+                   coast_floor_altitude=upper.coast_floor_altitude_km * 1e3, guidance=upper.guidance)
 
 
 def _positive(name, value):
@@ -189,6 +201,12 @@ class UpperStageResult:
     staging_time: float  # [s] since brake release: history times are offset by it
     rhs_evaluations: int
     min_altitude: float = math.nan  # lowest altitude of the coast to apogee [m]
+    coast_floor_margin: float = math.nan  # min_altitude - coast floor [m], < 0 only if flown on below it
+    # guidance "optimal": the solved (psi_0 [rad], k) of the linear-tangent law, else ()
+    steering_parameters: tuple = ()
+    guidance_flights: int = 0  # flights the "optimal" solve flew (0 for steps)
+    # the solve's WarmStart (upper_stage_guidance.py): pass it to the next nearby flight
+    guidance_warm_start: object = field(default=None, compare=False)
     cutoff_flight_path_angle: float = math.nan  # at the end of burn 1 [rad]
     history: History | None = field(default=None, compare=False)
 
@@ -233,6 +251,10 @@ class _Flight:
             def f_hold(t, y):
                 return self.rhs(self.hold_alpha(y), thrust)(t, y)
             return f_hold
+        if callable(alpha):  # a steering law alpha(t, y) (guidance = "optimal")
+            def f_law(t, y):
+                return self.rhs(alpha(t, y), thrust)(t, y)
+            return f_law
         ca, sa = math.cos(alpha), math.sin(alpha)
 
         def f(t, y):
@@ -256,8 +278,12 @@ class _Flight:
             tt = np.linspace(t0, sol.t[-1], n)
             yy = sol.sol(tt)
             zero = np.zeros(n)
-            alphas = (np.array([self.hold_alpha(yy[:, k]) for k in range(n)]) if alpha is HOLD
-                      else np.full(n, alpha))
+            if alpha is HOLD:
+                alphas = np.array([self.hold_alpha(yy[:, k]) for k in range(n)])
+            elif callable(alpha):
+                alphas = np.array([alpha(tt[k], yy[:, k]) for k in range(n)])
+            else:
+                alphas = np.full(n, alpha)
             self.history.append(label, time=tt + self.t_offset, altitude=yy[0] - R_EARTH,
                                 velocity=yy[2], gamma=yy[3], downrange=R_EARTH * yy[1], mass=yy[4],
                                 alpha=alphas, mach=zero, dynamic_pressure=zero,
@@ -318,12 +344,19 @@ def fly_from_state(state: InPlaneState, m0: float, m_burnout: float, thrust: Sta
                    steering_duration: Sequence[float] = (), coast_floor_altitude: float = 80e3,
                    keep_history: bool = True, t_offset: float = 0.0, heading: float = 0.0,
                    inclination: float = math.nan, triangle: VelocityTriangle | None = None,
-                   steering_end_gamma: Sequence[float] = ()) -> UpperStageResult:
+                   steering_end_gamma: Sequence[float] = (), *, steering_law=None,
+                   floor_is_error: bool = True) -> UpperStageResult:
     """Burn 1 -> coast to apogee -> burn 2 from an inertial in-plane ``state`` (section 3.2).
 
     ``m0`` is the mass at staging, ``m_burnout`` the dry + payload mass; time histories
     are offset by ``t_offset``. :func:`simulate_upper_stage` calls it after the Fig. 3.7
     conversion. Raises AnalysisError for states that cannot be flown.
+
+    ``steering_law`` (instead of the steps): a callable alpha(t, y) [rad] of the time since
+    staging and the state vector, flown over the whole of burn 1 (guidance "optimal", see
+    :mod:`tsto_mdo.trajectory.upper_stage_guidance`). ``floor_is_error = False``: a coast
+    below ``coast_floor_altitude`` is flown on (the result's ``coast_floor_margin`` is then
+    negative) instead of raising; hitting the ground still raises.
     """
     r_t = R_EARTH + orbit_altitude
     fl = _Flight(thrust.thrust_vac, thrust.mass_flow, r_t, m_burnout, keep_history, t_offset, heading)
@@ -344,7 +377,12 @@ def fly_from_state(state: InPlaneState, m0: float, m_burnout: float, thrust: Sta
         raise ValueError(f"steering: {len(steering_aoa)} angles, {len(steering_duration)} durations "
                          f"and {len(ends)} end angles; they must be equally long (end angles may be empty)")
     steps = [(a, d, g) for a, d, g in zip(steering_aoa, steering_duration, ends) if d > 0.0]
-    steps.append((0.0, math.inf, math.nan))
+    if steering_law is not None:
+        if steps:
+            raise ValueError("steering: give either steps or a steering law, not both")
+        steps.append((steering_law, math.inf, math.nan))
+    else:
+        steps.append((0.0, math.inf, math.nan))
     for alpha, dur, gamma_end in steps:
         if done:
             break
@@ -370,7 +408,11 @@ def fly_from_state(state: InPlaneState, m0: float, m_burnout: float, thrust: Sta
     def coast_floor(t_, y_):
         return y_[0] - (R_EARTH + coast_floor_altitude)
     coast_floor.terminal, coast_floor.direction = True, -1
-    if y[0] < R_EARTH + coast_floor_altitude:
+    if not floor_is_error:
+        # fly on below the floor, even through the ground (a point-mass Kepler arc, like
+        # the virtual propellant): the margin, negative, is then smooth in the inputs
+        coast_floor.terminal = False
+    elif y[0] < R_EARTH + coast_floor_altitude:
         raise AnalysisError(f"upper stage: burn 1 ends at {(y[0] - R_EARTH) / 1e3:.1f} km, below the "
                             f"{coast_floor_altitude / 1e3:.0f} km floor of the coast")
     # lowest radius of the coast, continuous in the inputs (the optimizer keeps it above the
@@ -380,7 +422,7 @@ def fly_from_state(state: InPlaneState, m0: float, m_burnout: float, thrust: Sta
     a_orbit = 1.0 / (2.0 / y[0] - y[2] ** 2 / MU_EQ314)
     period = 2.0 * math.pi * math.sqrt(max(a_orbit, y[0]) ** 3 / MU_EQ314)
     sol = fl.integrate("coast", 0.0, 0.0, t, y, t + 1.05 * period, [coast_apogee, coast_floor])
-    if sol.t_events[1].size:
+    if sol.t_events[1].size and floor_is_error:
         raise AnalysisError(f"upper stage falls back below {coast_floor_altitude / 1e3:.0f} km "
                             "during the coast to apogee")
     if not sol.t_events[0].size:
@@ -408,12 +450,19 @@ def fly_from_state(state: InPlaneState, m0: float, m_burnout: float, thrust: Sta
         t, y = sol.t[-1], sol.y[:, -1]
     times = {"burn1": t_burn1, "coast": t_coast, "burn2": t - t_burn1 - t_coast,
              "coast_speed_loss": coast_speed_loss, "min_altitude": r_min - R_EARTH,
-             "cutoff_flight_path_angle": gamma_cutoff}
+             "cutoff_flight_path_angle": gamma_cutoff,
+             "coast_floor_margin": r_min - (R_EARTH + coast_floor_altitude)}
     return _result(y, times, fl, state, thrust, m0, m_burnout, inclination, triangle, t_offset)
 
 
-def simulate_upper_stage(inputs: UpperStageInputs, keep_history: bool = True) -> UpperStageResult:
-    """Fly the upper stage from the (Earth-relative) staging state to the target orbit (section 3.2)."""
+def simulate_upper_stage(inputs: UpperStageInputs, keep_history: bool = True,
+                         warm_start=None) -> UpperStageResult:
+    """Fly the upper stage from the (Earth-relative) staging state to the target orbit (section 3.2).
+
+    ``inputs.guidance`` picks the burn-1 steering: the steps, the linear-tangent law solved
+    for this staging state (``warm_start``: a nearby flight's ``guidance_warm_start``, or
+    (psi_0, k), to start the solve from), or the Dymos optimal-control solution.
+    """
     st = inputs.staging
     if st.altitude < 0.0:
         raise AnalysisError(f"upper stage: staging altitude {st.altitude / 1e3:.2f} km is below the "
@@ -426,10 +475,41 @@ def simulate_upper_stage(inputs: UpperStageInputs, keep_history: bool = True) ->
     state0 = staging_to_inertial(st.altitude, st.velocity, st.flight_path_angle, st.downrange, tri)
     m_burnout = inputs.dry_mass + inputs.payload_mass
     m0 = m_burnout + inputs.propellant_mass
+    common = dict(heading=tri.inertial_azimuth, inclination=inputs.orbit_inclination, triangle=tri,
+                  t_offset=st.time)
+    if inputs.guidance == "dymos":
+        return fly_dymos_mode(state0, m0, m_burnout, inputs.thrust, inputs.orbit_altitude,
+                              inputs.coast_floor_altitude, **common)
+    if inputs.guidance == "optimal":
+        def fly(law, history=False):
+            return fly_from_state(state0, m0, m_burnout, inputs.thrust, inputs.orbit_altitude,
+                                  coast_floor_altitude=inputs.coast_floor_altitude, keep_history=history,
+                                  steering_law=law, floor_is_error=False, **common)
+        sol = solve_linear_tangent(fly, state0.range_angle, warm_start)
+        res = sol.result
+        if keep_history:  # the converged flight again, with its history
+            res = fly(LinearTangentSteering(*sol.parameters, state0.range_angle), history=True)
+        return dataclasses.replace(res, steering_parameters=sol.parameters, guidance_flights=sol.flights,
+                                   guidance_warm_start=sol.warm_start)
     return fly_from_state(state0, m0, m_burnout, inputs.thrust, inputs.orbit_altitude,
                           inputs.steering_aoa, inputs.steering_duration, inputs.coast_floor_altitude,
                           keep_history, st.time, tri.inertial_azimuth, inputs.orbit_inclination, tri,
                           inputs.steering_end_gamma)
+
+
+def fly_dymos_mode(state: InPlaneState, m0: float, m_burnout: float, thrust: StageThrust,
+                   orbit_altitude: float, coast_floor_altitude: float, **kwargs) -> UpperStageResult:
+    """guidance = "dymos": the optimal-control reference of upper_stage_dymos.py (imported
+    only here: it needs dymos, an optional dependency)."""
+    try:
+        from .upper_stage_dymos import fly_dymos
+    except ModuleNotFoundError as exc:
+        if exc.name not in (f"{__package__}.upper_stage_dymos", "dymos"):
+            raise
+        raise CaseError(f"upper_stage.guidance = \"dymos\" cannot run here: {exc} (it needs the Dymos "
+                        "reference solver tsto_mdo/trajectory/upper_stage_dymos.py and the dymos "
+                        "package, in the optional extra); use guidance = \"optimal\" or \"steps\"") from None
+    return fly_dymos(state, m0, m_burnout, thrust, orbit_altitude, coast_floor_altitude, **kwargs)
 
 
 def _result(y, times, fl, state0, thrust, m0, m_burnout, inclination, tri, t_offset) -> UpperStageResult:
@@ -457,4 +537,4 @@ def _result(y, times, fl, state0, thrust, m0, m_burnout, inclination, tri, t_off
         yaw_loss_estimate=yaw_loss_estimate(state0.cross_track_velocity, l_ideal),
         staging_time=t_offset, rhs_evaluations=fl.nfev, min_altitude=times["min_altitude"],
         cutoff_flight_path_angle=times["cutoff_flight_path_angle"],
-        history=fl.history)
+        coast_floor_margin=times["coast_floor_margin"], history=fl.history)

@@ -1,0 +1,371 @@
+"""Upper-stage guidance "optimal": a linear-tangent pitch law solved per staging state (thesis 6.2).
+
+The thesis flies hand-set angle-of-attack steps and recommends (section 6.2, "Upper stage
+trajectory design") optimising the profile "to ensure an upper stage trajectory with
+minimum gravity and steering losses". Here the upper stage finds its own burn-1 steering
+on every flight.
+
+Law: linear tangent in pitch,
+
+    tan(psi(t)) = tan(psi_0) - k t / TAU,     alpha = psi - gamma + (theta - theta_0)
+
+psi is the thrust direction above the local horizontal *at staging* (a fixed inertial
+direction in the orbit plane; theta - theta_0 turns the local horizontal of the moment
+into it), t the time since staging. Why this law: for thrust in vacuum over a flat Earth
+in uniform gravity, the optimal thrust direction of a minimum-propellant (or minimum-time)
+ascent satisfies exactly tan(psi) = (a + b t) / (c + d t); with the end state free in
+downrange the bilinear form reduces to the linear tangent (Bryson & Ho, ch. 2.7), the
+law of the Saturn IGM and the Shuttle's PEG. Burn 1 here lasts ~5 min and crosses
+< 5 deg of range angle, so the flat-Earth optimum is a close approximation; two smooth
+parameters (psi_0, k) are enough to trade gravity loss (staging near 80 deg with
+thrust/weight ~0.6) against steering loss and the coast floor, and a smooth law keeps the
+solved propellant smooth in the staging state. The thesis's alpha steps with free angles
+and durations were not taken: every step switch is a kink of the steering and the number
+of steps is one more choice; the steps stay available as guidance = "steps".
+
+Burn 1 ends at "osculating apogee = target", the coast and the circularising burn 2 are
+those of :func:`tsto_mdo.trajectory.upper_stage.fly_from_state`, the same code path as the
+steps.
+
+Inner problem, per staging state: maximise the propellant remaining over (psi_0, k)
+subject to coast-floor margin >= 0 (lowest altitude of the coast minus
+``coast_floor_altitude``, the same quantity as ``min_altitude`` of the steps mode). SLSQP
+(scipy) on one-sided finite differences of the flight, started from the given warm start
+(the last converged parameters) or, cold, from the best point of a small grid. While the
+solve searches, flights are flown on below the floor and, if need be, through the ground
+on the Kepler arc (``floor_is_error = False``), so that the margin is smooth and negative
+instead of an error; only the converged flight is reported.
+
+Unreachable orbit: the propellant remaining of the best flight is negative (virtual
+propellant, see upper_stage.py), ``reached`` False. If no (psi_0, k) keeps the coast
+above the floor, the flight of the largest margin is reported (negative margin).
+Either figure is smooth in the staging state, so an outer optimizer sees a gradient back
+toward feasibility.
+
+Smoothness for outer finite differences: at the optimum the Lagrangian is stationary in
+(psi_0, k), so an error d in the parameters moves the propellant by O(d^2) only; SLSQP
+stops at ``FTOL`` = 1e-10 of the scaled objective (1e-8 kg) and the active floor
+constraint is met to ~1e-9 of 10 km. The flights themselves integrate at rtol 1e-10.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import numpy as np
+from openmdao.core.analysis_error import AnalysisError
+from scipy.optimize import minimize
+
+TAU = 100.0  # time scale of the pitch-rate parameter k [s]
+OBJ_SCALE = 100.0  # propellant [kg] per unit of the scaled objective f
+MARGIN_SCALE = 1.0e4  # coast-floor margin [m] per unit of the scaled constraint c
+GRAD_STEP = 1.0e-4  # forward-difference step in (psi_0 [rad], k) of the gradients
+HESS_STEP = 1.0e-3  # step of the 6-point quadratic fit giving the Hessians
+MODEL_TOL = 1.0e-10  # converged when a step's predicted gain is below this (scaled: 1e-8 kg)
+C_TOL = 1.0e-6  # ... and an active floor is met within this (scaled: 1 cm)
+C_POLISH = 1.0e-10  # then the floor is met to this (scaled: 1 micrometre)
+MAX_STEP = 0.2  # trust radius of one Newton step (scaled parameters)
+MAX_ITER = 40
+SLSQP_FTOL = 1.0e-7  # cold start: SLSQP to here (scaled: 1e-5 kg), then Newton
+FRESH_HESSIAN = 1.0e-3  # steps longer than this refit the Hessians (far from the optimum)
+# bounds of (psi_0 [rad], k): pitch from 30 deg below to 89 deg above the staging horizontal
+LOWER = np.array([math.radians(-30.0), -3.0])
+UPPER = np.array([math.radians(89.0), 6.0])
+# cold start: the best of this grid (feasible first, then the most propellant left)
+COLD_PITCH_DEG = (0.0, 15.0, 30.0, 45.0, 60.0, 75.0)
+COLD_RATE = (-0.1, 0.1, 0.3)
+
+
+@dataclass(frozen=True)
+class LinearTangentSteering:
+    """alpha(t, y) of the linear-tangent pitch law (module docstring); a steering law of
+    :func:`~tsto_mdo.trajectory.upper_stage.fly_from_state`."""
+    pitch0: float  # psi_0, thrust direction above the staging local horizontal at t = 0 [rad]
+    rate: float  # k: tan(psi) falls by k every TAU seconds [-]
+    range_angle0: float  # theta at staging [rad]
+
+    def pitch(self, t: float) -> float:
+        return math.atan(math.tan(self.pitch0) - self.rate * t / TAU)
+
+    def __call__(self, t: float, y) -> float:
+        # y = [r, theta, V, gamma, m, ...] of the flight integrator
+        return self.pitch(t) - y[3] + (y[1] - self.range_angle0)
+
+
+@dataclass(frozen=True)
+class WarmStart:
+    """What a solve hands to the next one (at a nearby staging state)."""
+    parameters: tuple[float, float]  # (psi_0 [rad], k)
+    hessians: tuple | None = None  # (H_f, H_c), 2x2 nested tuples, scaled units
+    multiplier: float = 0.0  # lambda of the floor constraint
+    max_margin: bool = False  # True: the floor could not be kept, the margin was maximised
+
+
+@dataclass(frozen=True)
+class GuidanceSolution:
+    warm_start: WarmStart  # the solution, to warm-start the next solve
+    result: object  # UpperStageResult of the converged flight (no history)
+    flights: int  # flights flown by the solve
+    iterations: int  # Newton iterations
+    feasible: bool  # coast-floor margin >= 0 at the solution
+    converged: bool
+
+    @property
+    def parameters(self) -> tuple[float, float]:
+        return self.warm_start.parameters
+
+
+class _Model:
+    """Cached flights of trial laws: scaled objective f = -remaining, constraint c = margin."""
+
+    def __init__(self, fly, range_angle0):
+        self.fly, self.range_angle0, self.cache = fly, range_angle0, {}
+
+    def flight(self, x):
+        key = (float(x[0]), float(x[1]))
+        if key not in self.cache:
+            try:
+                self.cache[key] = self.fly(LinearTangentSteering(key[0], key[1], self.range_angle0))
+            except AnalysisError as exc:
+                self.cache[key] = exc
+        return self.cache[key]
+
+    def values(self, x):
+        """(f, c), or None for a law that cannot be flown."""
+        r = self.flight(x)
+        if isinstance(r, AnalysisError):
+            return None
+        return np.array([-r.propellant_remaining / OBJ_SCALE, r.coast_floor_margin / MARGIN_SCALE])
+
+    def gradients(self, x, v0):
+        """Forward differences (2 x 2: row 0 = grad f, row 1 = grad c); None if a point fails."""
+        g = np.zeros((2, 2))
+        for i in range(2):
+            xp = np.array(x, dtype=float)
+            h = GRAD_STEP if xp[i] + GRAD_STEP <= UPPER[i] else -GRAD_STEP
+            xp[i] += h
+            v = self.values(xp)
+            if v is None:
+                return None
+            g[:, i] = (v - v0) / h
+        return g
+
+    def hessians(self, x, v0):
+        """H_f, H_c from the 9-point central stencil of step HESS_STEP (O(h^2) exact: the
+        cross term matters, the two parameters are strongly correlated)."""
+        h = HESS_STEP
+        pts = {}
+        for d in ((1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)):
+            v = self.values(np.asarray(x) + h * np.array(d, dtype=float))
+            if v is None:
+                return None
+            pts[d] = v
+        h11 = (pts[1, 0] - 2 * v0 + pts[-1, 0]) / h ** 2
+        h22 = (pts[0, 1] - 2 * v0 + pts[0, -1]) / h ** 2
+        h12 = (pts[1, 1] - pts[1, -1] - pts[-1, 1] + pts[-1, -1]) / (4 * h ** 2)
+        return [np.array([[h11[k], h12[k]], [h12[k], h22[k]]]) for k in range(2)]
+
+
+def solve_linear_tangent(fly: Callable, range_angle0: float,
+                         warm_start: WarmStart | Sequence[float] | None = None) -> GuidanceSolution:
+    """Least-propellant (psi_0, k) for one staging state (module docstring).
+
+    ``fly(law)`` flies burn 1 with ``law`` (a :class:`LinearTangentSteering`), coast and
+    burn 2, the floor not an error, and returns the UpperStageResult; it may raise
+    AnalysisError for a trial law (a point the solve backs off from). ``warm_start``: the
+    previous solution's :class:`WarmStart`, or just (psi_0, k).
+    """
+    model = _Model(fly, range_angle0)
+    if warm_start is not None and not isinstance(warm_start, WarmStart):
+        warm_start = WarmStart(parameters=tuple(float(v) for v in warm_start))
+    x0 = _start(model, warm_start)
+    if x0 is None:
+        raise AnalysisError("upper stage guidance: no linear-tangent law of the start grid can be "
+                            "flown from this staging state (every trial failed)")
+    first_max_margin = warm_start.max_margin if warm_start is not None else False
+    if warm_start is None or warm_start.hessians is None:
+        x0 = _slsqp(model, x0)  # cold: get near the optimum first
+    sol = _newton(model, x0, warm_start, max_margin=first_max_margin)
+    if not first_max_margin and not sol.feasible:
+        # the floor cannot be kept: the best the law can do is the largest margin
+        sol = _newton(model, np.array(sol.parameters), None, max_margin=True, iterations=sol.iterations)
+    elif first_max_margin and sol.result.coast_floor_margin > 0.0:
+        # the floor can be kept again: least propellant
+        sol = _newton(model, np.array(sol.parameters), None, max_margin=False, iterations=sol.iterations)
+    return dataclasses.replace(sol, flights=len(model.cache))
+
+
+def _slsqp(model, x0):
+    """Cold start: scipy's SLSQP to SLSQP_FTOL from the grid point (robust far from the
+    optimum, where the Newton model is poor); a law that cannot be flown stops it there."""
+    last = {"x": np.array(x0, dtype=float)}
+
+    class _Stop(Exception):
+        pass
+
+    def vals(x):
+        v = model.values(x)
+        if v is None:
+            raise _Stop()
+        last["x"] = np.array(x, dtype=float)
+        return v
+
+    def jac(x, k):
+        g = model.gradients(x, vals(x))
+        if g is None:
+            raise _Stop()
+        return g[k]
+    try:
+        res = minimize(lambda x: vals(x)[0], x0, jac=lambda x: jac(x, 0), method="SLSQP",
+                       bounds=list(zip(LOWER, UPPER)), options={"ftol": SLSQP_FTOL, "maxiter": 100},
+                       constraints=[{"type": "ineq", "fun": lambda x: vals(x)[1], "jac": lambda x: jac(x, 1)}])
+    except _Stop:
+        return last["x"]
+    return res.x if model.values(res.x) is not None else last["x"]
+
+
+def _start(model, warm_start):
+    if warm_start is not None:
+        x = np.clip(np.asarray(warm_start.parameters, dtype=float), LOWER, UPPER)
+        if model.values(x) is not None:
+            return x
+    best, best_key = None, None
+    for p in COLD_PITCH_DEG:
+        for k in COLD_RATE:
+            x = np.array([math.radians(p), k])
+            v = model.values(x)
+            if v is None:
+                continue
+            key = (v[1] >= 0.0, -v[0] if v[1] >= 0.0 else v[1])  # feasible first, then most left
+            if best_key is None or key > best_key:
+                best, best_key = x, key
+    return best
+
+
+def _newton(model, x, warm_start, *, max_margin, iterations=0) -> GuidanceSolution:
+    """Newton-SQP on the KKT conditions of min f s.t. c >= 0 (or of max c).
+
+    Hessians: from the warm start (nearby staging state), else fitted on a 9-point stencil
+    and refitted while the steps are long; gradients by forward differences every
+    iteration (their O(h) bias moves the solution smoothly, by ~0.01 kg of propellant).
+    Converged when the step's predicted gain is below MODEL_TOL and an active floor is met
+    within C_TOL; then the floor is polished along its normal to C_POLISH. With the warm
+    Hessians a warm solve takes 1-3 iterations (3 flights each).
+    """
+    v = model.values(x)
+    hess = None
+    lam = 0.0
+    if warm_start is not None and warm_start.hessians is not None and warm_start.max_margin == max_margin:
+        hess = [np.array(h) for h in warm_start.hessians]
+        lam = warm_start.multiplier
+    converged = False
+    step_norm = 0.0 if hess is not None else math.inf  # warm Hessians: no refit to start
+    active = False
+    g = None
+    it = iterations
+    for it in range(iterations + 1, iterations + MAX_ITER + 1):
+        g = model.gradients(x, v)
+        if g is None:
+            break
+        if hess is None or step_norm > FRESH_HESSIAN:
+            fitted = model.hessians(x, v)
+            if fitted is None:
+                if hess is None:
+                    break
+            else:
+                hess = fitted
+        p, lam_new, active, gain = _qp_step(v, g, hess, lam, max_margin)
+        if gain < MODEL_TOL and (not active or abs(v[1]) < C_TOL):
+            converged = True
+            lam = lam_new
+            break
+        step_norm = float(np.linalg.norm(p))
+        if step_norm > MAX_STEP:
+            p *= MAX_STEP / step_norm
+        # backtrack on the merit function (a point that cannot be flown also shortens the step)
+        mu = 2.0 * abs(lam_new) + 1e-4  # exact penalty: > lambda suffices
+        merit0 = _merit(v, mu, max_margin)
+        t = 1.0
+        while True:
+            xn = np.clip(x + t * p, LOWER, UPPER)
+            vn = model.values(xn)
+            if vn is not None and (step_norm < 1e-4 or _merit(vn, mu, max_margin) <= merit0 + 1e-12):
+                break
+            t *= 0.5
+            if t < 1e-3:
+                vn = None
+                break
+        if vn is None:
+            break
+        x, v, lam = xn, vn, lam_new
+    if converged and active and not max_margin:
+        x, v = _polish_floor(model, x, v, g[1])
+    result = model.flight(x)
+    feasible = not isinstance(result, AnalysisError) and result.coast_floor_margin >= -C_TOL * MARGIN_SCALE
+    warm = WarmStart(parameters=(float(x[0]), float(x[1])),
+                     hessians=tuple(tuple(map(tuple, h)) for h in hess) if hess is not None else None,
+                     multiplier=float(lam), max_margin=max_margin)
+    return GuidanceSolution(warm_start=warm, result=result, flights=0, iterations=it,
+                            feasible=feasible, converged=converged)
+
+
+def _polish_floor(model, x, v, c_grad):
+    """Secant steps along the floor's normal until |c| < C_POLISH (moves f by lambda dc only)."""
+    n = c_grad / (c_grad @ c_grad)
+    for _ in range(4):
+        if abs(v[1]) < C_POLISH:
+            break
+        xn = np.clip(x - v[1] * n, LOWER, UPPER)
+        vn = model.values(xn)
+        if vn is None:
+            break
+        x, v = xn, vn
+    return x, v
+
+
+def _merit(v, mu, max_margin):
+    if max_margin:
+        return -v[1]
+    return v[0] + mu * max(0.0, -v[1])
+
+
+def _qp_step(v, g, hess, lam, max_margin):
+    """(step p, multiplier, floor active, predicted gain) of the local QP
+    min g_f p + p W p / 2 s.t. c + g_c p >= 0, W = H_f - lambda H_c (L = f - lambda c);
+    for max c: Newton on -c."""
+    if max_margin:
+        p = _newton_step(-g[1], -hess[1])
+        return p, 0.0, False, float(-(-g[1] @ p) - 0.5 * p @ -hess[1] @ p)
+    f_grad, c_grad = g[0], g[1]
+    w = hess[0] - lam * hess[1]
+    p_free = _newton_step(f_grad, w)
+    gain_free = float(-(f_grad @ p_free) - 0.5 * p_free @ w @ p_free)
+    if v[1] + c_grad @ p_free >= 0.0 and v[1] > C_TOL:
+        return p_free, 0.0, False, gain_free  # floor inactive
+    # floor active: [W -a; a' 0] [p; lambda] = [-g; -c], W made positive along the floor
+    tangent = np.array([-c_grad[1], c_grad[0]])
+    tangent /= np.linalg.norm(tangent) or 1.0
+    curv = tangent @ w @ tangent
+    if curv <= 1e-6:
+        w = w + (1e-6 - curv + 1.0) * np.outer(tangent, tangent)
+    kkt = np.block([[w, -c_grad[:, None]], [c_grad[None, :], np.zeros((1, 1))]])
+    try:
+        sol = np.linalg.solve(kkt, np.concatenate([-f_grad, [-v[1]]]))
+    except np.linalg.LinAlgError:
+        return p_free, 0.0, False, gain_free
+    p, lam_new = sol[:2], float(sol[2])
+    if lam_new < 0.0 and v[1] >= 0.0:  # the floor pulls the wrong way: leave it
+        return p_free, 0.0, False, gain_free
+    # predicted gain along the floor: the tangential part of the step
+    pt = (p @ tangent) * tangent
+    gain = float(abs((f_grad - lam_new * c_grad) @ pt) + 0.5 * abs(pt @ w @ pt))
+    return p, max(lam_new, 0.0), True, gain
+
+
+def _newton_step(grad, hess):
+    """-H^-1 g with H shifted to be positive definite (a descent step far from the optimum)."""
+    evals = np.linalg.eigvalsh(hess)
+    shift = max(0.0, 1e-6 - evals[0]) + (1.0 if evals[0] <= 1e-6 else 0.0)
+    return -np.linalg.solve(hess + shift * np.eye(2), grad)
