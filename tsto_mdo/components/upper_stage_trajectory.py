@@ -12,6 +12,13 @@ large against that noise (noise/step ~1e-4 of the derivative) and small enough t
 central-difference truncation error is below 1e-4 (checked against wide differences in
 tests/test_upper_stage.py). ``reached`` is a flag (0/1) and gets no partials; use
 ``propellant_remaining >= 0`` as the smooth constraint.
+
+Guidance ``"optimal"`` solves the steering inside every compute
+(:mod:`tsto_mdo.trajectory.upper_stage_guidance`), warm-started: a full evaluation starts
+from the last full evaluation's solution; the finite-difference evaluations around it all
+start from that same base solution, so each partial sees one deterministic function of
+the inputs (the inner solve converges to ~1e-8 kg, far below the ~1e-3 kg changes the
+steps below produce).
 """
 from __future__ import annotations
 
@@ -20,7 +27,7 @@ import math
 import openmdao.api as om
 
 from ..trajectory.states import StageThrust, StagingState
-from ..trajectory.upper_stage import UpperStageInputs, simulate_upper_stage
+from ..trajectory.upper_stage import GUIDANCE_MODES, UpperStageInputs, simulate_upper_stage
 
 # input name -> (units, default, FD step in those units)
 _SCALARS = {
@@ -42,7 +49,7 @@ _ARRAYS = {"steering_aoa": ("rad", 1e-5), "steering_duration": ("s", 1e-3),
            "steering_end_gamma": ("rad", 1e-5)}
 _FD_OUTPUTS = ["propellant_remaining", "apogee_altitude", "perigee_altitude", "delta_v_flight",
                "gravity_loss", "steering_loss", "delta_v_total", "min_altitude",
-               "cutoff_flight_path_angle"]
+               "cutoff_flight_path_angle", "coast_floor_margin"]
 
 
 class UpperStageTrajectory(om.ExplicitComponent):
@@ -57,7 +64,10 @@ class UpperStageTrajectory(om.ExplicitComponent):
                              desc="minimum coast altitude [m]; below it the analysis fails")
         self.options.declare("exit_area", types=float, default=0.0,
                              desc="nozzle exit area [m^2] (unused in vacuum; kept in StageThrust)")
+        self.options.declare("guidance", default="steps", values=GUIDANCE_MODES,
+                             desc="burn-1 steering: the steps, the solved linear-tangent law, or Dymos")
         self.result = None
+        self._warm = None  # guidance "optimal": solution of the last full evaluation
 
     def setup(self):
         n = self.options["n_steps"]
@@ -89,6 +99,9 @@ class UpperStageTrajectory(om.ExplicitComponent):
                         desc="lowest altitude of the coast to apogee (below the coast floor the analysis fails)")
         self.add_output("cutoff_flight_path_angle", 0.1, units="rad",
                         desc="flight-path angle at the end of burn 1; >= 0 keeps the coast above the floor")
+        self.add_output("coast_floor_margin", 20e3, units="m", ref=1e4,
+                        desc="lowest coast altitude minus the coast floor; < 0 only in guidance 'optimal' "
+                             "when no steering keeps the coast above the floor")
 
     def setup_partials(self):
         for name, (_, _, step) in _SCALARS.items():
@@ -96,6 +109,8 @@ class UpperStageTrajectory(om.ExplicitComponent):
                 self.declare_partials(_FD_OUTPUTS, name, method="fd", form="central", step=step,
                                       step_calc="abs")
         for name, (_, step) in _ARRAYS.items():
+            if self.options["n_steps"] == 0:
+                break  # no steps flown (e.g. guidance "optimal"): no dependence
             if name == "steering_end_gamma" and not any(self.options["end_on_gamma"]):
                 continue  # not flown: no dependence
             self.declare_partials(_FD_OUTPUTS, name, method="fd", form="central", step=step,
@@ -121,7 +136,8 @@ class UpperStageTrajectory(om.ExplicitComponent):
                 steering_duration=tuple(float(d) for d in inputs["steering_duration"][:n]),
                 steering_end_gamma=self._end_gamma(inputs),
                 northbound=self.options["northbound"],
-                coast_floor_altitude=self.options["coast_floor_altitude"])
+                coast_floor_altitude=self.options["coast_floor_altitude"],
+                guidance=self.options["guidance"])
         except ValueError as exc:
             raise om.AnalysisError(f"upper stage: {exc}") from None
 
@@ -133,9 +149,11 @@ class UpperStageTrajectory(om.ExplicitComponent):
                      for g, on in zip(inputs["steering_end_gamma"][:n], flags))
 
     def compute(self, inputs, outputs):
-        res = simulate_upper_stage(self._upper_stage_inputs(inputs), keep_history=not self.under_approx)
+        res = simulate_upper_stage(self._upper_stage_inputs(inputs), keep_history=not self.under_approx,
+                                   warm_start=self._warm)
         if not self.under_approx:
             self.result = res
+            self._warm = res.guidance_warm_start  # None for steps and dymos
         b = res.budget
         outputs["propellant_remaining"] = res.propellant_remaining
         outputs["propellant_mass_fraction"] = res.propellant_mass_fraction
@@ -149,6 +167,7 @@ class UpperStageTrajectory(om.ExplicitComponent):
         outputs["delta_v_total"] = b.total
         outputs["min_altitude"] = res.min_altitude
         outputs["cutoff_flight_path_angle"] = res.cutoff_flight_path_angle
+        outputs["coast_floor_margin"] = res.coast_floor_margin
 
     def compute_partials(self, inputs, partials):
         md, mp, ml = (float(inputs[k][0]) for k in ("dry_mass", "propellant_mass", "payload_mass"))

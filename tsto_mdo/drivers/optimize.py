@@ -128,6 +128,12 @@ def _make_driver(config: CaseConfig):
 def constraint_specs(config: CaseConfig) -> list[tuple[str, float | None, float | None, float]]:
     """(name, lower, upper, ref): the mission constraints, enabled limits, the case's own."""
     specs = {name: (lo, up, ref) for name, lo, up, ref in DEFAULT_CONSTRAINTS}
+    if config.upper_stage.guidance != "steps":
+        # the guidance keeps the coast above the floor itself (its optimum may cut off
+        # descending, through a perigee on the floor); what remains is the margin, < 0
+        # only where no steering can keep it
+        del specs["upper_stage_cutoff_flight_path_angle_deg"]
+        specs["upper_stage_coast_floor_margin_km"] = (0.0, None, 1.0)
     for name, attr in LIMITS:
         limit = getattr(config.limits, attr)
         if limit > 0:

@@ -28,6 +28,7 @@ variable (see :mod:`tsto_mdo.drivers.optimize`).
 """
 from __future__ import annotations
 
+import importlib.util
 import re
 import time
 from collections import defaultdict
@@ -57,6 +58,9 @@ CONSTRAINTS = {
     "staging_altitude_km": ("first_stage:staging_altitude", "km"),
     "upper_stage_min_altitude_km": ("upper_stage:min_altitude", "km"),
     "upper_stage_cutoff_flight_path_angle_deg": ("upper_stage:cutoff_flight_path_angle", "deg"),
+    # lowest coast altitude above upper_stage.coast_floor_altitude_km (< 0 only in guidance
+    # "optimal", when no steering of the law keeps the coast above the floor)
+    "upper_stage_coast_floor_margin_km": ("upper_stage:coast_floor_margin", "km"),
     "first_stage_total_mass_kg": ("first_stage:total_mass", "kg"),
     "upper_stage_propellant_mass_fraction": ("upper_stage:propellant_mass_fraction", None),
 }
@@ -149,7 +153,7 @@ _US_TRAJ_INPUTS = [
 ]
 _US_TRAJ_OUTPUTS = ["propellant_remaining", "apogee_altitude", "perigee_altitude", "inclination",
                     "reached", "delta_v_flight", "gravity_loss", "steering_loss", "delta_v_total",
-                    "min_altitude", "cutoff_flight_path_angle"]
+                    "min_altitude", "cutoff_flight_path_angle", "coast_floor_margin"]
 
 
 class Mission(om.Group):
@@ -192,11 +196,15 @@ class Mission(om.Group):
         flight.connect("aero:s_ref", "first_stage_trajectory.s_ref")
         flight.approx_totals(method="fd", step=1e-4, step_calc="rel_avg", form="forward")
 
+        _check_guidance(c)
         us = self.add_subsystem(
             "upper_stage_trajectory",
             UpperStageTrajectory(n_steps=len(c.upper_stage.steering),
                                  end_on_gamma=tuple(s.end_flight_path_angle_deg != "none"
-                                                    for s in c.upper_stage.steering)),
+                                                    for s in c.upper_stage.steering),
+                                 northbound=c.mission.launch_heading == "north",
+                                 coast_floor_altitude=c.upper_stage.coast_floor_altitude_km * 1e3,
+                                 guidance=c.upper_stage.guidance),
             promotes_inputs=_US_TRAJ_INPUTS,
             promotes_outputs=[(n, f"upper_stage:{n}") for n in _US_TRAJ_OUTPUTS]
             + [("propellant_mass_fraction", "upper_stage:propellant_mass_fraction_traj")])
@@ -251,6 +259,19 @@ class Mission(om.Group):
         d("mission:launch_latitude", c.mission.launch_site.latitude_deg, units="deg")
         d("mission:orbit_altitude", c.mission.orbit_altitude_km, units="km")
         d("mission:orbit_inclination", np.degrees(target_inclination(c.mission)), units="deg")
+
+
+def _check_guidance(c: CaseConfig):
+    """Case errors of ``upper_stage.guidance`` found before anything runs."""
+    g = c.upper_stage.guidance
+    if g != "steps" and c.upper_stage.steering:
+        raise CaseError(f"upper_stage.steering: {len(c.upper_stage.steering)} steps given, but guidance = "
+                        f"\"{g}\" chooses its own steering and flies none; remove them (steering = [] "
+                        "in a case that extends one with steps) or use guidance = \"steps\"")
+    if g == "dymos" and importlib.util.find_spec("tsto_mdo.trajectory.upper_stage_dymos") is None:
+        raise CaseError("upper_stage.guidance = \"dymos\": the Dymos reference solver "
+                        "(tsto_mdo/trajectory/upper_stage_dymos.py) is not part of this installation; "
+                        "use guidance = \"optimal\" or \"steps\"")
 
 
 def _time_compute(comp, label: str, timing: dict):

@@ -23,6 +23,10 @@ def constraint_table(summary: dict, config) -> list[dict]:
         v = us["propellant_remaining_kg"]
         rows.append({"name": "upper-stage propellant remaining [kg] >= 0", "value": v, "limit": 0.0,
                      "margin": v, "passed": bool(v >= 0.0 and us.get("orbit", {}).get("reached", False))})
+    if "coast_floor_margin_km" in us and config.upper_stage.guidance != "steps":
+        v = us["coast_floor_margin_km"]  # steps: >= 0 or the analysis fails, no row
+        rows.append({"name": "upper-stage coast-floor margin [km] >= 0", "value": v, "limit": 0.0,
+                     "margin": v, "passed": v >= -1e-6})
     for name, attr in LIMITS:
         limit = getattr(config.limits, attr)
         if limit > 0 and name in ret:  # limit names are keys of the return object
@@ -65,6 +69,11 @@ def mission_summary(prob, config, *, error: str | None = None, wall_time: float 
         st["burn_durations_s"] = {"burn_1": us.burn1_duration, "coast": us.coast_duration,
                                   "burn_2": us.burn2_duration}
         st["yaw_loss_estimate_m_s"] = us.yaw_loss_estimate
+        st["coast_floor_margin_km"] = us.coast_floor_margin / 1e3
+        st["guidance"] = config.upper_stage.guidance
+        if us.steering_parameters:  # guidance "optimal": the solved linear-tangent law
+            st["steering_law"] = {"initial_pitch_deg": math.degrees(us.steering_parameters[0]),
+                                  "tan_pitch_rate_per_100_s": us.steering_parameters[1]}
     if "upper_stage" in summary and config.model.size_to_orbit:
         summary["upper_stage"]["sized_to_orbit"] = True
     summary["constraints"] = constraint_table(summary, config)
@@ -89,8 +98,10 @@ def mission_report(summary: dict) -> str:
     if "staging" in summary:
         parts.append(format_table("Staging", summary["staging"]))
     if "orbit" in us:
+        extra = {k: us[k] for k in ("coast_floor_margin_km", "guidance") if k in us}
         parts.append(format_table("Upper stage orbit", {**us["orbit"],
-                                                        "propellant_remaining_kg": us["propellant_remaining_kg"]}))
+                                                        "propellant_remaining_kg": us["propellant_remaining_kg"],
+                                                        **extra}))
     if "return" in summary:
         parts.append(format_table("Return to the runway", summary["return"]))
     if "aero" in summary:

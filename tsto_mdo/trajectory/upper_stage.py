@@ -202,7 +202,7 @@ class UpperStageResult:
     rhs_evaluations: int
     min_altitude: float = math.nan  # lowest altitude of the coast to apogee [m]
     coast_floor_margin: float = math.nan  # min_altitude - coast floor [m], < 0 only if flown on below it
-    # guidance "optimal": the solved (psi_0 [rad], k) of the linear-tangent law, else ()
+    # guidance "optimal": the solved (psi(0), psi(300 s)) [rad] of the linear-tangent law, else ()
     steering_parameters: tuple = ()
     guidance_flights: int = 0  # flights the "optimal" solve flew (0 for steps)
     # the solve's WarmStart (upper_stage_guidance.py): pass it to the next nearby flight
@@ -461,7 +461,7 @@ def simulate_upper_stage(inputs: UpperStageInputs, keep_history: bool = True,
 
     ``inputs.guidance`` picks the burn-1 steering: the steps, the linear-tangent law solved
     for this staging state (``warm_start``: a nearby flight's ``guidance_warm_start``, or
-    (psi_0, k), to start the solve from), or the Dymos optimal-control solution.
+    (psi(0), psi(300 s)), to start the solve from), or the Dymos optimal-control solution.
     """
     st = inputs.staging
     if st.altitude < 0.0:

@@ -17,7 +17,7 @@ ascent satisfies exactly tan(psi) = (a + b t) / (c + d t); with the end state fr
 downrange the bilinear form reduces to the linear tangent (Bryson & Ho, ch. 2.7), the
 law of the Saturn IGM and the Shuttle's PEG. Burn 1 here lasts ~5 min and crosses
 < 5 deg of range angle, so the flat-Earth optimum is a close approximation; two smooth
-parameters (psi_0, k) are enough to trade gravity loss (staging near 80 deg with
+parameters (psi(0), psi(T_PITCH)) are enough to trade gravity loss (staging near 80 deg with
 thrust/weight ~0.6) against steering loss and the coast floor, and a smooth law keeps the
 solved propellant smooth in the staging state. The thesis's alpha steps with free angles
 and durations were not taken: every step switch is a kink of the steering and the number
@@ -27,7 +27,7 @@ Burn 1 ends at "osculating apogee = target", the coast and the circularising bur
 those of :func:`tsto_mdo.trajectory.upper_stage.fly_from_state`, the same code path as the
 steps.
 
-Inner problem, per staging state: maximise the propellant remaining over (psi_0, k)
+Inner problem, per staging state: maximise the propellant remaining over (psi(0), psi(T_PITCH))
 subject to coast-floor margin >= 0 (lowest altitude of the coast minus
 ``coast_floor_altitude``, the same quantity as ``min_altitude`` of the steps mode). SLSQP
 (scipy) on one-sided finite differences of the flight, started from the given warm start
@@ -37,13 +37,13 @@ on the Kepler arc (``floor_is_error = False``), so that the margin is smooth and
 instead of an error; only the converged flight is reported.
 
 Unreachable orbit: the propellant remaining of the best flight is negative (virtual
-propellant, see upper_stage.py), ``reached`` False. If no (psi_0, k) keeps the coast
+propellant, see upper_stage.py), ``reached`` False. If no (psi(0), psi(T_PITCH)) keeps the coast
 above the floor, the flight of the largest margin is reported (negative margin).
 Either figure is smooth in the staging state, so an outer optimizer sees a gradient back
 toward feasibility.
 
 Smoothness for outer finite differences: at the optimum the Lagrangian is stationary in
-(psi_0, k), so an error d in the parameters moves the propellant by O(d^2) only; SLSQP
+(psi(0), psi(T_PITCH)), so an error d in the parameters moves the propellant by O(d^2) only; SLSQP
 stops at ``FTOL`` = 1e-10 of the scaled objective (1e-8 kg) and the active floor
 constraint is met to ~1e-9 of 10 km. The flights themselves integrate at rtol 1e-10.
 """
@@ -58,36 +58,40 @@ import numpy as np
 from openmdao.core.analysis_error import AnalysisError
 from scipy.optimize import minimize
 
-TAU = 100.0  # time scale of the pitch-rate parameter k [s]
+T_PITCH = 300.0  # time of the second pitch parameter [s]: ~2/3 of a typical burn 1
 OBJ_SCALE = 100.0  # propellant [kg] per unit of the scaled objective f
 MARGIN_SCALE = 1.0e4  # coast-floor margin [m] per unit of the scaled constraint c
-GRAD_STEP = 1.0e-4  # forward-difference step in (psi_0 [rad], k) of the gradients
+GRAD_STEP = 1.0e-4  # forward-difference step in the parameters [rad] of the gradients
 HESS_STEP = 1.0e-3  # step of the 6-point quadratic fit giving the Hessians
 MODEL_TOL = 1.0e-10  # converged when a step's predicted gain is below this (scaled: 1e-8 kg)
 C_TOL = 1.0e-6  # ... and an active floor is met within this (scaled: 1 cm)
 C_POLISH = 1.0e-10  # then the floor is met to this (scaled: 1 micrometre)
 MAX_STEP = 0.2  # trust radius of one Newton step (scaled parameters)
 MAX_ITER = 40
-SLSQP_FTOL = 1.0e-7  # cold start: SLSQP to here (scaled: 1e-5 kg), then Newton
+SLSQP_FTOL = 1.0e-6  # cold start: SLSQP to here (scaled: 1e-4 kg) ...
+SLSQP_ITER = 15  # ... or this many iterations (it gets near fast, then creeps), then Newton
 FRESH_HESSIAN = 1.0e-3  # steps longer than this refit the Hessians (far from the optimum)
-# bounds of (psi_0 [rad], k): pitch from 30 deg below to 89 deg above the staging horizontal
-LOWER = np.array([math.radians(-30.0), -3.0])
-UPPER = np.array([math.radians(89.0), 6.0])
-# cold start: the best of this grid (feasible first, then the most propellant left)
-COLD_PITCH_DEG = (0.0, 15.0, 30.0, 45.0, 60.0, 75.0)
-COLD_RATE = (-0.1, 0.1, 0.3)
+# bounds of (psi(0), psi(T_PITCH)) [rad]
+LOWER = np.radians([-30.0, -85.0])
+UPPER = np.radians([89.0, 85.0])
+# cold start: the best of this grid [deg] (feasible first, then the most propellant left)
+COLD_PITCH0_DEG = (0.0, 15.0, 30.0, 45.0, 60.0, 75.0)
+COLD_PITCH1_DEG = (-10.0, 5.0, 20.0, 35.0)
 
 
 @dataclass(frozen=True)
 class LinearTangentSteering:
     """alpha(t, y) of the linear-tangent pitch law (module docstring); a steering law of
-    :func:`~tsto_mdo.trajectory.upper_stage.fly_from_state`."""
-    pitch0: float  # psi_0, thrust direction above the staging local horizontal at t = 0 [rad]
-    rate: float  # k: tan(psi) falls by k every TAU seconds [-]
+    :func:`~tsto_mdo.trajectory.upper_stage.fly_from_state`. Parameters: the pitch at
+    staging and T_PITCH seconds later (tan(psi) linear in t through both): far less
+    correlated than (psi_0, pitch rate), whose effects on the flight nearly coincide."""
+    pitch0: float  # psi(0), thrust direction above the staging local horizontal [rad]
+    pitch1: float  # psi(T_PITCH) [rad]
     range_angle0: float  # theta at staging [rad]
 
     def pitch(self, t: float) -> float:
-        return math.atan(math.tan(self.pitch0) - self.rate * t / TAU)
+        u0 = math.tan(self.pitch0)
+        return math.atan(u0 + (math.tan(self.pitch1) - u0) * t / T_PITCH)
 
     def __call__(self, t: float, y) -> float:
         # y = [r, theta, V, gamma, m, ...] of the flight integrator
@@ -97,7 +101,7 @@ class LinearTangentSteering:
 @dataclass(frozen=True)
 class WarmStart:
     """What a solve hands to the next one (at a nearby staging state)."""
-    parameters: tuple[float, float]  # (psi_0 [rad], k)
+    parameters: tuple[float, float]  # (psi(0), psi(T_PITCH)) [rad]
     hessians: tuple | None = None  # (H_f, H_c), 2x2 nested tuples, scaled units
     multiplier: float = 0.0  # lambda of the floor constraint
     max_margin: bool = False  # True: the floor could not be kept, the margin was maximised
@@ -131,6 +135,11 @@ class _Model:
             except AnalysisError as exc:
                 self.cache[key] = exc
         return self.cache[key]
+
+    def flown(self):
+        """[(x, (f, c))] of the laws flown so far that could be flown."""
+        return [(np.array(k), self.values(k)) for k, r in self.cache.items()
+                if not isinstance(r, AnalysisError)]
 
     def values(self, x):
         """(f, c), or None for a law that cannot be flown."""
@@ -170,31 +179,51 @@ class _Model:
 
 def solve_linear_tangent(fly: Callable, range_angle0: float,
                          warm_start: WarmStart | Sequence[float] | None = None) -> GuidanceSolution:
-    """Least-propellant (psi_0, k) for one staging state (module docstring).
+    """Least-propellant (psi(0), psi(T_PITCH)) for one staging state (module docstring).
 
     ``fly(law)`` flies burn 1 with ``law`` (a :class:`LinearTangentSteering`), coast and
     burn 2, the floor not an error, and returns the UpperStageResult; it may raise
     AnalysisError for a trial law (a point the solve backs off from). ``warm_start``: the
-    previous solution's :class:`WarmStart`, or just (psi_0, k).
+    previous solution's :class:`WarmStart`, or just (psi(0), psi(T_PITCH)).
     """
     model = _Model(fly, range_angle0)
     if warm_start is not None and not isinstance(warm_start, WarmStart):
         warm_start = WarmStart(parameters=tuple(float(v) for v in warm_start))
+    sol = None
+    if warm_start is not None and warm_start.hessians is not None:
+        x0 = _start(model, warm_start)
+        if x0 is not None:
+            sol = _newton(model, x0, warm_start, max_margin=warm_start.max_margin)
+            if not sol.converged:
+                sol = None  # the warm start was too far off: start cold
+            elif warm_start.max_margin and sol.result.coast_floor_margin > 0.0:
+                sol = None  # the floor can be kept again: least propellant, cold
+    if sol is None:
+        sol = _cold(model, warm_start)
+    return dataclasses.replace(sol, flights=len(model.cache))
+
+
+def _cold(model, warm_start) -> GuidanceSolution:
+    """Grid (or the given parameters) -> SLSQP -> Newton; if that does not end converged
+    on a feasible law, Newton again from the best feasible law flown so far; if no law
+    flown kept the floor, the largest margin."""
     x0 = _start(model, warm_start)
     if x0 is None:
         raise AnalysisError("upper stage guidance: no linear-tangent law of the start grid can be "
                             "flown from this staging state (every trial failed)")
-    first_max_margin = warm_start.max_margin if warm_start is not None else False
-    if warm_start is None or warm_start.hessians is None:
-        x0 = _slsqp(model, x0)  # cold: get near the optimum first
-    sol = _newton(model, x0, warm_start, max_margin=first_max_margin)
-    if not first_max_margin and not sol.feasible:
-        # the floor cannot be kept: the best the law can do is the largest margin
-        sol = _newton(model, np.array(sol.parameters), None, max_margin=True, iterations=sol.iterations)
-    elif first_max_margin and sol.result.coast_floor_margin > 0.0:
-        # the floor can be kept again: least propellant
-        sol = _newton(model, np.array(sol.parameters), None, max_margin=False, iterations=sol.iterations)
-    return dataclasses.replace(sol, flights=len(model.cache))
+    sol = _newton(model, _slsqp(model, x0), None, max_margin=False)
+    if sol.converged and sol.feasible:
+        return sol
+    feasible = [(-v[0], x) for x, v in model.flown() if v[1] >= 0.0]
+    if feasible:
+        x_best = max(feasible, key=lambda t: t[0])[1]
+        again = _newton(model, x_best, None, max_margin=False, iterations=sol.iterations)
+        if again.feasible and (not sol.feasible or (again.converged and not sol.converged) or
+                               again.result.propellant_remaining > sol.result.propellant_remaining):
+            sol = again
+        return sol
+    x_best = max(model.flown(), key=lambda t: t[1][1])[0]  # the floor cannot be kept
+    return _newton(model, x_best, None, max_margin=True, iterations=sol.iterations)
 
 
 def _slsqp(model, x0):
@@ -219,7 +248,7 @@ def _slsqp(model, x0):
         return g[k]
     try:
         res = minimize(lambda x: vals(x)[0], x0, jac=lambda x: jac(x, 0), method="SLSQP",
-                       bounds=list(zip(LOWER, UPPER)), options={"ftol": SLSQP_FTOL, "maxiter": 100},
+                       bounds=list(zip(LOWER, UPPER)), options={"ftol": SLSQP_FTOL, "maxiter": SLSQP_ITER},
                        constraints=[{"type": "ineq", "fun": lambda x: vals(x)[1], "jac": lambda x: jac(x, 1)}])
     except _Stop:
         return last["x"]
@@ -232,9 +261,9 @@ def _start(model, warm_start):
         if model.values(x) is not None:
             return x
     best, best_key = None, None
-    for p in COLD_PITCH_DEG:
-        for k in COLD_RATE:
-            x = np.array([math.radians(p), k])
+    for p0 in COLD_PITCH0_DEG:
+        for p1 in COLD_PITCH1_DEG:
+            x = np.radians([p0, p1])
             v = model.values(x)
             if v is None:
                 continue

@@ -1,0 +1,242 @@
+"""Upper-stage guidance "optimal" (issue 11): the linear-tangent law solved per staging state."""
+import dataclasses
+import math
+
+import numpy as np
+import openmdao.api as om
+import pytest
+from scipy.stats import qmc
+
+from tsto_mdo.case import CaseError, load_case, with_overrides
+from tsto_mdo.constants import G0
+from tsto_mdo.physics.orbits import sso_inclination
+from tsto_mdo.trajectory.states import StageThrust, StagingState
+from tsto_mdo.trajectory.upper_stage import UpperStageInputs, simulate_upper_stage
+from tsto_mdo.trajectory.upper_stage_guidance import LinearTangentSteering
+
+# The model's own baseline (cases/baseline.toml, `tsto run`): staging state of its
+# first-stage flight, upper-stage dry mass and engine (RP-1 / 98 % H2O2, 12 kg/s).
+THRUST = StageThrust(thrust_vac=39775.4, mass_flow=12.0, exit_area=0.577, quality_factor=0.93)
+STAGING = StagingState(time=167.3, altitude=100.578e3, velocity=1863.204,
+                       flight_path_angle=math.radians(79.0), downrange=27.93e3)
+DRY = 333.1
+BASELINE_STEPS = ((-35.0, 170.0), (10.0, 400.0))  # cases/baseline.toml [[upper_stage.steering]]
+
+
+def inputs(guidance="optimal", staging=STAGING, propellant=6000.0, **kw):
+    steps = BASELINE_STEPS if guidance == "steps" else ()
+    return UpperStageInputs(
+        dry_mass=DRY, propellant_mass=propellant, payload_mass=250.0, thrust=THRUST, staging=staging,
+        orbit_altitude=600e3, orbit_inclination=sso_inclination(600e3), launch_latitude=math.radians(44.0),
+        steering_aoa=tuple(math.radians(a) for a, _ in steps), steering_duration=tuple(d for _, d in steps),
+        guidance=guidance, **kw)
+
+
+def staged(**changes):
+    return dataclasses.replace(STAGING, **changes)
+
+
+@pytest.fixture(scope="module")
+def optimal():
+    return simulate_upper_stage(inputs())
+
+
+def test_optimal_reaches_orbit_with_more_propellant_than_the_steps(optimal):
+    steps = simulate_upper_stage(inputs("steps"), keep_history=False)
+    assert steps.propellant_remaining == pytest.approx(24.42, abs=0.05)  # `tsto run` baseline
+    assert optimal.reached
+    assert optimal.apogee_altitude == pytest.approx(600e3, abs=5e3)
+    assert optimal.perigee_altitude == pytest.approx(600e3, abs=5e3)
+    # measured 49.43 kg: 25 kg more than the grid-searched steps
+    assert optimal.propellant_remaining > steps.propellant_remaining + 20.0
+    assert optimal.coast_floor_margin >= -1e-6
+    # the law: thrust ~26 deg above the staging horizontal (alpha ~ -53 deg), pitching down
+    psi0, k = optimal.steering_parameters
+    assert 15.0 < math.degrees(psi0) < 40.0 and k > 0.0
+
+
+def test_optimal_floor_binds_and_is_met(optimal):
+    """The least-propellant flight cuts off descending and coasts through a perigee on the
+    floor (a Hohmann-like transfer from as low as allowed): the margin is 0 to ~1 mm."""
+    assert optimal.cutoff_flight_path_angle < 0.0
+    assert optimal.min_altitude == pytest.approx(80e3, abs=1e-3)
+    h = optimal.history
+    coast = h.segment_slice("coast")
+    assert h.altitude[coast].min() == pytest.approx(80e3, abs=200.0)  # sampled every 2 s
+
+
+def test_budget_identities_hold_in_optimal_mode(optimal):
+    b = optimal.budget
+    assert b.total == pytest.approx(b.flight_velocity + b.gravity_loss + b.steering_loss, rel=1e-6)
+    assert abs(b.closure_error) < 1e-3
+    assert b.total == pytest.approx(optimal.ideal_delta_v_rocket, rel=1e-6)
+    burn = optimal.burn1_duration + optimal.burn2_duration
+    assert 6000.0 - optimal.propellant_remaining == pytest.approx(THRUST.mass_flow * burn, rel=1e-9)
+    # energy: the coast conserves the orbit energy (no thrust, no drag)
+    h = optimal.history
+    coast = h.segment_slice("coast")
+    r = 6371e3 + h.altitude[coast]
+    mu = G0 * 6371e3 ** 2
+    eps = 0.5 * h.velocity[coast] ** 2 - mu / r
+    assert np.ptp(eps) < 1e-6 * abs(eps.mean())
+
+
+def test_history_flies_the_law(optimal):
+    """alpha of burn 1 = psi(t) - gamma + (theta - theta_0): the pitch (alpha + gamma - range)
+    follows the linear tangent."""
+    h = optimal.history
+    b1 = h.segment_slice("burn 1")
+    t = h.time[b1] - h.time[0]
+    law = LinearTangentSteering(*optimal.steering_parameters, optimal.initial_state.range_angle)
+    theta = h.downrange[b1] / 6371e3
+    pitch = h.alpha[b1] + h.gamma[b1] - (theta - optimal.initial_state.range_angle)
+    assert np.allclose(np.tan(pitch), [math.tan(law.pitch(tk)) for tk in t], atol=1e-9)
+
+
+def _rem(inp, warm):
+    return simulate_upper_stage(inp, keep_history=False, warm_start=warm).propellant_remaining
+
+
+@pytest.mark.parametrize("name, steps", [("velocity", (0.1, 0.3, 1.0)),
+                                         ("flight_path_angle", (math.radians(0.005), math.radians(0.02),
+                                                                math.radians(0.1)))])
+def test_outer_derivative_is_smooth(optimal, name, steps):
+    """d(propellant remaining)/d(staging velocity, staging angle), central differences at
+    three steps, each solve warm-started from the base solution: agree within 2 %."""
+    warm = optimal.guidance_warm_start
+    x0 = getattr(STAGING, name)
+    d = [(_rem(inputs(staging=staged(**{name: x0 + h})), warm)
+          - _rem(inputs(staging=staged(**{name: x0 - h})), warm)) / (2 * h) for h in steps]
+    assert abs(d[0]) > 1e-3
+    assert d[1] == pytest.approx(d[0], rel=0.02)
+    assert d[2] == pytest.approx(d[0], rel=0.02)
+    # the solve does not depend on where it starts: cold = warm
+    cold = simulate_upper_stage(inputs(staging=staged(**{name: x0 + steps[2]})), keep_history=False)
+    assert cold.propellant_remaining == pytest.approx(_rem(inputs(staging=staged(**{name: x0 + steps[2]})),
+                                                           warm), abs=1e-4)
+
+
+def test_unreachable_orbit_gives_a_smooth_deficit(optimal):
+    """Too little propellant: no error, reached False, a negative propellant remaining that
+    is smooth (nearly linear) in the loading."""
+    warm = optimal.guidance_warm_start
+    res = [simulate_upper_stage(inputs(propellant=p), keep_history=False, warm_start=warm)
+           for p in (5000.0, 5100.0, 5200.0)]
+    rem = np.array([r.propellant_remaining for r in res])
+    assert all(not r.reached for r in res)
+    assert np.all(rem < 0.0) and np.all(np.diff(rem) > 0.0)
+    assert abs(rem[2] - 2 * rem[1] + rem[0]) < 0.05 * abs(rem[2] - rem[0])
+    for r in res:  # the best law still keeps the coast above the floor
+        assert r.coast_floor_margin >= -1e-6
+        assert r.perigee_altitude < 600e3 - 5e3  # orbit at real burnout short of the target
+
+
+def _lhs(n, seed=11):
+    """Staging states and loadings of issue 11: speed 1500-2300 m/s, flight-path angle
+    60-88 deg, altitude 80-120 km, upper-stage propellant 4-8 t (thrust/weight 0.5-0.9)."""
+    u = qmc.LatinHypercube(d=4, seed=seed).random(n)
+    lo, hi = np.array([1500.0, 60.0, 80e3, 4000.0]), np.array([2300.0, 88.0, 120e3, 8000.0])
+    return lo + u * (hi - lo)
+
+
+def fly_hypercube(n, seed=11):
+    """(case values, results) of the hypercube, each a cold solve."""
+    out = []
+    for v, g, h, p in _lhs(n, seed):
+        st = staged(velocity=float(v), flight_path_angle=math.radians(g), altitude=float(h))
+        out.append(((v, g, h, p), simulate_upper_stage(inputs(staging=st, propellant=float(p)),
+                                                       keep_history=False)))
+    return out
+
+
+def _check_hypercube(results):
+    rem = np.array([r.propellant_remaining for _, r in results])
+    margin = np.array([r.coast_floor_margin for _, r in results])
+    assert np.all(np.isfinite(rem)) and np.all(np.isfinite(margin))
+    for (v, g, h, p), r in results:
+        # every case ends on the orbit energy (virtual propellant if short) ...
+        assert r.insertion_apogee_altitude == pytest.approx(600e3, abs=5e3)
+        assert r.insertion_perigee_altitude == pytest.approx(600e3, abs=5e3)
+        # ... and reached exactly when propellant is left and the floor kept
+        assert r.reached == (r.propellant_remaining >= 0.0)
+        # the coast kept above the floor (it binds in every case: the least-propellant
+        # flight coasts through a perigee on it)
+        assert r.coast_floor_margin == pytest.approx(0.0, abs=1e-3)
+    # the states span orbit reached with ~360 kg left to short by ~60 kg (measured)
+    assert rem.max() > 100.0 and rem.min() < 0.0
+    return rem, margin
+
+
+def test_hypercube_16_no_steering_failures():
+    _check_hypercube(fly_hypercube(16))
+
+
+@pytest.mark.slow
+def test_hypercube_64_no_steering_failures():
+    _check_hypercube(fly_hypercube(64))
+
+
+# ------------------------------------------------------------------ component and case
+def _component(guidance="optimal"):
+    from tsto_mdo.components.upper_stage_trajectory import UpperStageTrajectory
+    p = om.Problem(reports=False)
+    p.model.add_subsystem("us", UpperStageTrajectory(n_steps=0, guidance=guidance), promotes=["*"])
+    p.setup()
+    vals = {"staging_time": (STAGING.time, "s"), "staging_altitude": (STAGING.altitude, "m"),
+            "staging_velocity": (STAGING.velocity, "m/s"),
+            "staging_flight_path_angle": (STAGING.flight_path_angle, "rad"),
+            "staging_downrange": (STAGING.downrange, "m"), "dry_mass": (DRY, "kg"),
+            "propellant_mass": (6000.0, "kg"), "payload_mass": (250.0, "kg"),
+            "thrust_vac": (THRUST.thrust_vac, "N"), "mass_flow": (THRUST.mass_flow, "kg/s"),
+            "latitude": (44.0, "deg"), "orbit_altitude": (600.0, "km"),
+            "orbit_inclination": (math.degrees(sso_inclination(600e3)), "deg")}
+    for k, (v, u) in vals.items():
+        p.set_val(k, v, units=u)
+    return p
+
+
+def test_component_optimal_matches_function_and_partials(optimal):
+    p = _component()
+    p.run_model()
+    assert p.get_val("propellant_remaining")[0] == pytest.approx(optimal.propellant_remaining, abs=1e-5)
+    assert p.get_val("coast_floor_margin")[0] == pytest.approx(0.0, abs=1e-3)
+    assert p.get_val("reached")[0] == 1.0
+    tot = p.compute_totals(of=["propellant_remaining", "coast_floor_margin"],
+                           wrt=["staging_velocity", "staging_flight_path_angle", "propellant_mass"])
+    d_v = tot["propellant_remaining", "staging_velocity"][0, 0]
+    warm = optimal.guidance_warm_start
+    wide = (_rem(inputs(staging=staged(velocity=STAGING.velocity + 1.0)), warm)
+            - _rem(inputs(staging=staged(velocity=STAGING.velocity - 1.0)), warm)) / 2.0
+    assert d_v == pytest.approx(wide, rel=0.02)
+    # at fixed delta-V one more kg at staging leaves ~m_f/m0 = 0.09 kg more in orbit
+    assert 0.05 < tot["propellant_remaining", "propellant_mass"][0, 0] < 0.2
+    # the floor stays active: its margin does not move with the staging state
+    assert abs(tot["coast_floor_margin", "staging_velocity"][0, 0]) < 1e-3  # m per m/s
+
+
+BASELINE = __import__("pathlib").Path(__file__).resolve().parents[1] / "cases" / "baseline.toml"
+
+
+def test_case_key_guidance():
+    config = load_case(BASELINE)
+    assert config.upper_stage.guidance == "steps"
+    with pytest.raises(CaseError, match="allowed values are 'steps', 'optimal', 'dymos'"):
+        with_overrides(config, {"upper_stage.guidance": "pid"})
+    from tsto_mdo.groups.mission import build_mission_problem
+    with pytest.raises(CaseError, match="upper_stage.steering: 2 steps given"):
+        build_mission_problem(with_overrides(config, {"upper_stage.guidance": "optimal"}))
+    with pytest.raises(ValueError, match="chooses its own steering"):
+        UpperStageInputs(DRY, 6000.0, 250.0, THRUST, STAGING, 600e3, 1.7, 0.77, steering_aoa=(0.1,),
+                         steering_duration=(10.0,), guidance="optimal")
+
+
+def test_dymos_mode_without_its_solver_is_a_case_error():
+    import importlib.util
+    if importlib.util.find_spec("tsto_mdo.trajectory.upper_stage_dymos") is not None:
+        pytest.skip("the Dymos reference solver is installed")
+    with pytest.raises(CaseError, match="guidance = \"dymos\""):
+        simulate_upper_stage(inputs("dymos"))
+    from tsto_mdo.groups.mission import build_mission_problem
+    config = with_overrides(load_case(BASELINE), {"upper_stage.guidance": "dymos", "upper_stage.steering": []})
+    with pytest.raises(CaseError, match="guidance = \"dymos\""):
+        build_mission_problem(config)
