@@ -72,8 +72,8 @@ def mission_summary(prob, config, *, error: str | None = None, wall_time: float 
         st["coast_floor_margin_km"] = us.coast_floor_margin / 1e3
         st["guidance"] = config.upper_stage.guidance
         if us.steering_parameters:  # guidance "optimal": the solved linear-tangent law
-            st["steering_law"] = {"initial_pitch_deg": math.degrees(us.steering_parameters[0]),
-                                  "tan_pitch_rate_per_100_s": us.steering_parameters[1]}
+            st["steering_law"] = {"pitch_at_staging_deg": math.degrees(us.steering_parameters[0]),
+                                  "pitch_300_s_after_staging_deg": math.degrees(us.steering_parameters[1])}
     if "upper_stage" in summary and config.model.size_to_orbit:
         summary["upper_stage"]["sized_to_orbit"] = True
     summary["constraints"] = constraint_table(summary, config)

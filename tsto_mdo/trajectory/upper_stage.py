@@ -43,6 +43,14 @@ small alpha of the hold (shrinking to 0 as V reaches circular speed) is steering
 propellant (mass below dry + payload) and the deficit is reported as a negative
 propellant remaining, smooth in the inputs; ``reached`` is then False.
 
+Guidance (case key ``upper_stage.guidance``): "steps" flies burn 1 on the steps above;
+"optimal" on a linear-tangent pitch law whose two parameters are solved for every staging
+state, least propellant with the coast kept above the floor
+(:mod:`tsto_mdo.trajectory.upper_stage_guidance`; its trial flights fly on below the floor
+so that the margin ``coast_floor_margin`` is smooth); "dymos" hands the whole flight to
+the optimal-control reference ``tsto_mdo.trajectory.upper_stage_dymos.fly_dymos``.
+Coast and burn 2 are the same code in every mode.
+
 Delta-V budget (Eq. 3.15-3.18 without aerodynamic and pressure terms), all inertial:
 
     ideal  = int T/m dt (burns)             = Isp g0 ln(m0/mf)          (Eq. 3.15)

@@ -7,45 +7,62 @@ on every flight.
 
 Law: linear tangent in pitch,
 
-    tan(psi(t)) = tan(psi_0) - k t / TAU,     alpha = psi - gamma + (theta - theta_0)
+    tan(psi(t)) = tan(psi_0) + (tan(psi_1) - tan(psi_0)) t / T_PITCH,
+    alpha = psi - gamma + (theta - theta_0)
 
 psi is the thrust direction above the local horizontal *at staging* (a fixed inertial
 direction in the orbit plane; theta - theta_0 turns the local horizontal of the moment
-into it), t the time since staging. Why this law: for thrust in vacuum over a flat Earth
-in uniform gravity, the optimal thrust direction of a minimum-propellant (or minimum-time)
-ascent satisfies exactly tan(psi) = (a + b t) / (c + d t); with the end state free in
-downrange the bilinear form reduces to the linear tangent (Bryson & Ho, ch. 2.7), the
-law of the Saturn IGM and the Shuttle's PEG. Burn 1 here lasts ~5 min and crosses
-< 5 deg of range angle, so the flat-Earth optimum is a close approximation; two smooth
-parameters (psi(0), psi(T_PITCH)) are enough to trade gravity loss (staging near 80 deg with
-thrust/weight ~0.6) against steering loss and the coast floor, and a smooth law keeps the
-solved propellant smooth in the staging state. The thesis's alpha steps with free angles
-and durations were not taken: every step switch is a kink of the steering and the number
-of steps is one more choice; the steps stay available as guidance = "steps".
+into it), t the time since staging; the parameters are the pitch at staging psi_0 and
+T_PITCH = 300 s later psi_1. Why this law: for thrust in vacuum over a flat Earth in
+uniform gravity, the thrust direction of a minimum-propellant (or minimum-time) ascent
+satisfies exactly tan(psi) = (a + b t) / (c + d t); with the downrange free the bilinear
+form reduces to the linear tangent (Bryson & Ho, Applied Optimal Control, sec. 2.7), the
+law of the Saturn IGM and the Shuttle's PEG. Burn 1 here lasts 5-9 min and crosses a few
+degrees of range angle, so the flat-Earth optimum is a close approximation; two smooth
+parameters trade gravity loss (staging near 80 deg with thrust/weight ~0.6) against
+steering loss and the coast floor, and a smooth law keeps the solved propellant smooth in
+the staging state. The thesis's alpha steps with free angles and durations were not
+taken: every switch is a kink of the steering, the number of steps is one more choice,
+and a duration that shrinks to zero changes the problem's structure. The steps stay
+available as guidance = "steps". (psi_0, psi_1) rather than (psi_0, pitch rate): the
+effects of those two on the flight nearly coincide (their Hessian is near singular), and
+the finite-difference errors of the inner solve were amplified by it.
 
 Burn 1 ends at "osculating apogee = target", the coast and the circularising burn 2 are
 those of :func:`tsto_mdo.trajectory.upper_stage.fly_from_state`, the same code path as the
 steps.
 
-Inner problem, per staging state: maximise the propellant remaining over (psi(0), psi(T_PITCH))
+Inner problem, per staging state: maximise the propellant remaining over (psi_0, psi_1)
 subject to coast-floor margin >= 0 (lowest altitude of the coast minus
-``coast_floor_altitude``, the same quantity as ``min_altitude`` of the steps mode). SLSQP
-(scipy) on one-sided finite differences of the flight, started from the given warm start
-(the last converged parameters) or, cold, from the best point of a small grid. While the
-solve searches, flights are flown on below the floor and, if need be, through the ground
-on the Kepler arc (``floor_is_error = False``), so that the margin is smooth and negative
-instead of an error; only the converged flight is reported.
+``coast_floor_altitude``, the same quantity as ``min_altitude`` of the steps mode). While
+it searches, trial flights are flown on below the floor and, if need be, through the
+ground on the Kepler arc (``floor_is_error = False``), so that the margin is smooth and
+negative instead of an error; only the converged flight is reported. The floor binds at
+every optimum seen (the least-propellant flight cuts off slightly descending and coasts
+through a perigee on the floor, a Hohmann-like transfer from as low as allowed), and its
+multiplier is small (~0.2 kg per 10 km).
+
+Solver. Cold: the best point of a small grid, scipy's SLSQP for a few iterations (robust
+far from the optimum; it creeps near it), then Newton. Newton: an SQP on the KKT
+conditions with Hessians of the objective and of the floor margin fitted on a 9-point
+stencil, gradients by forward differences. Warm: Newton from the previous solution with
+its Hessians (a nearby staging state, as an outer finite-difference or optimizer step
+makes): 2-4 iterations of 3 flights. scipy's SLSQP restarts its quasi-Newton Hessian from
+the identity on every call, so warm-started it needed ~40 flights per solve; hence the
+small Newton here. Converged when a step's predicted gain is below 1e-8 kg with the floor
+met within 1 cm; then the floor is polished along its normal to 1e-6 m.
 
 Unreachable orbit: the propellant remaining of the best flight is negative (virtual
-propellant, see upper_stage.py), ``reached`` False. If no (psi(0), psi(T_PITCH)) keeps the coast
-above the floor, the flight of the largest margin is reported (negative margin).
-Either figure is smooth in the staging state, so an outer optimizer sees a gradient back
-toward feasibility.
+propellant, see upper_stage.py), ``reached`` False. If no law flown keeps the coast above
+the floor, the law of the largest margin is reported (negative margin). Either figure is
+smooth in the staging state, so an outer optimizer sees a gradient back toward
+feasibility.
 
 Smoothness for outer finite differences: at the optimum the Lagrangian is stationary in
-(psi(0), psi(T_PITCH)), so an error d in the parameters moves the propellant by O(d^2) only; SLSQP
-stops at ``FTOL`` = 1e-10 of the scaled objective (1e-8 kg) and the active floor
-constraint is met to ~1e-9 of 10 km. The flights themselves integrate at rtol 1e-10.
+the parameters, so an error d in them moves the propellant by O(d^2) only, and the
+floor, when active, is met to 1e-6 m (its multiplier times that is ~1e-11 kg); the
+forward-difference bias of the inner gradients moves the solution smoothly (~0.01 kg).
+Measured: warm- and cold-started solves agree to ~1e-8 kg.
 """
 from __future__ import annotations
 
