@@ -240,3 +240,23 @@ def test_dymos_mode_without_its_solver_is_a_case_error():
     config = with_overrides(load_case(BASELINE), {"upper_stage.guidance": "dymos", "upper_stage.steering": []})
     with pytest.raises(CaseError, match="guidance = \"dymos\""):
         build_mission_problem(config)
+
+
+def test_mission_in_optimal_mode_reports_margin_and_constraint():
+    """`tsto run` of the baseline with guidance "optimal": the same staging state as the
+    steps run (the upper stage does not feed back), 25 kg more left, the coast-floor
+    margin in the summary and among the pass/fail constraints."""
+    from tsto_mdo.drivers.optimize import constraint_specs
+    from tsto_mdo.drivers.run_case import run_case
+    from tsto_mdo.groups.mission import CONSTRAINTS
+    config = with_overrides(load_case(BASELINE), {"upper_stage.guidance": "optimal", "upper_stage.steering": []})
+    us = run_case(config, plots=False).summary["upper_stage"]
+    assert us["guidance"] == "optimal"
+    assert us["orbit"]["reached"]
+    assert us["propellant_remaining_kg"] == pytest.approx(49.43, abs=0.05)
+    assert us["coast_floor_margin_km"] == pytest.approx(0.0, abs=1e-6)
+    assert -10.0 < us["steering_law"]["pitch_300_s_after_staging_deg"] < us["steering_law"]["pitch_at_staging_deg"]
+    assert CONSTRAINTS["upper_stage_coast_floor_margin_km"] == ("upper_stage:coast_floor_margin", "km")
+    names = [c[0] for c in constraint_specs(config)]
+    assert "upper_stage_coast_floor_margin_km" in names
+    assert "upper_stage_cutoff_flight_path_angle_deg" not in names  # cuts off descending by design
