@@ -113,7 +113,9 @@ class UpperStageInputs:
     # flight-path angle ending each step early [rad], NaN = none (empty = none for all steps)
     steering_end_gamma: tuple[float, ...] = ()
     northbound: bool = True  # launch azimuth solution of Eq. 3.23
-    coast_floor_altitude: float = 80e3  # falling below this while coasting is an AnalysisError [m]
+    # the coast may not fall below this [m]: an AnalysisError with "steps", a constraint
+    # of the solve with "optimal" (its margin is reported)
+    coast_floor_altitude: float = 80e3
     # burn-1 steering: "steps" (the steps above), "optimal" (linear-tangent law solved per
     # flight, upper_stage_guidance.py) or "dymos" (optimal control, upper_stage_dymos.py)
     guidance: str = "steps"
