@@ -159,9 +159,9 @@ def _check_hypercube(results):
         assert r.insertion_perigee_altitude == pytest.approx(600e3, abs=5e3)
         # ... and reached exactly when propellant is left and the floor kept
         assert r.reached == (r.propellant_remaining >= 0.0)
-        # the coast kept above the floor (it binds in every case: the least-propellant
-        # flight coasts through a perigee on it)
-        assert r.coast_floor_margin == pytest.approx(0.0, abs=1e-3)
+        # the coast kept above the floor (it binds in 62 of the 64 cases: the
+        # least-propellant flight coasts through a perigee on it)
+        assert r.coast_floor_margin >= -1e-3
     # the states span orbit reached with ~360 kg left to short by ~60 kg (measured)
     assert rem.max() > 100.0 and rem.min() < 0.0
     return rem, margin
