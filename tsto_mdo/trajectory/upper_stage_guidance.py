@@ -81,6 +81,7 @@ MARGIN_SCALE = 1.0e4  # coast-floor margin [m] per unit of the scaled constraint
 GRAD_STEP = 1.0e-4  # forward-difference step in the parameters [rad] of the gradients
 HESS_STEP = 1.0e-3  # step of the 6-point quadratic fit giving the Hessians
 MODEL_TOL = 1.0e-10  # converged when a step's predicted gain is below this (scaled: 1e-8 kg)
+MODEL_TOL_STEP = 1.0e-8  # ... or after a full step predicted to gain below this
 C_TOL = 1.0e-6  # ... and an active floor is met within this (scaled: 1 cm)
 C_POLISH = 1.0e-10  # then the floor is met to this (scaled: 1 micrometre)
 MAX_STEP = 0.2  # trust radius of one Newton step (scaled parameters)
@@ -346,6 +347,12 @@ def _newton(model, x, warm_start, *, max_margin, iterations=0) -> GuidanceSoluti
         if vn is None:
             break
         x, v, lam = xn, vn, lam_new
+        if t == 1.0 and gain < MODEL_TOL_STEP and (not active or abs(v[1]) < C_TOL):
+            # a full Newton step predicted to gain < MODEL_TOL_STEP leaves ~rho^2 of that,
+            # rho the relative error of the (warm) Hessians, ~0.01: below MODEL_TOL, so
+            # converged without the next gradient
+            converged = True
+            break
     if converged and active and not max_margin:
         x, v = _polish_floor(model, x, v, g[1])
     result = model.flight(x)
