@@ -82,7 +82,8 @@ GRAD_STEP = 1.0e-4  # forward-difference step in the parameters [rad] of the gra
 HESS_STEP = 1.0e-3  # step of the 6-point quadratic fit giving the Hessians
 MODEL_TOL = 1.0e-10  # converged when a step's predicted gain is below this (scaled: 1e-8 kg)
 MODEL_TOL_STEP = 1.0e-8  # ... or after a full step predicted to gain below this
-C_TOL = 1.0e-6  # ... and an active floor is met within this (scaled: 1 cm)
+C_TOL = 1.0e-6  # a floor met within this (scaled: 1 cm) counts as kept
+C_TOL_POLISHABLE = 1.0e-4  # converged if an active floor is met within this (1 m), then ...
 C_POLISH = 1.0e-10  # then the floor is met to this (scaled: 1 micrometre)
 MAX_STEP = 0.2  # trust radius of one Newton step (scaled parameters)
 MAX_ITER = 40
@@ -297,9 +298,10 @@ def _newton(model, x, warm_start, *, max_margin, iterations=0) -> GuidanceSoluti
     Hessians: from the warm start (nearby staging state), else fitted on a 9-point stencil
     and refitted while the steps are long; gradients by forward differences every
     iteration (their O(h) bias moves the solution smoothly, by ~0.01 kg of propellant).
-    Converged when the step's predicted gain is below MODEL_TOL and an active floor is met
-    within C_TOL; then the floor is polished along its normal to C_POLISH. With the warm
-    Hessians a warm solve takes 1-3 iterations (3 flights each).
+    Converged when the step's predicted gain is below MODEL_TOL (or a full step's below
+    MODEL_TOL_STEP) and an active floor is met within C_TOL_POLISHABLE; then the floor is
+    polished along its normal to C_POLISH (that moves the propellant by lambda dc only).
+    With the warm Hessians a warm solve takes 1-3 iterations (3 flights each).
     """
     v = model.values(x)
     hess = None
@@ -324,7 +326,7 @@ def _newton(model, x, warm_start, *, max_margin, iterations=0) -> GuidanceSoluti
             else:
                 hess = fitted
         p, lam_new, active, gain = _qp_step(v, g, hess, lam, max_margin)
-        if gain < MODEL_TOL and (not active or abs(v[1]) < C_TOL):
+        if gain < MODEL_TOL and (not active or abs(v[1]) < C_TOL_POLISHABLE):
             converged = True
             lam = lam_new
             break
@@ -347,7 +349,7 @@ def _newton(model, x, warm_start, *, max_margin, iterations=0) -> GuidanceSoluti
         if vn is None:
             break
         x, v, lam = xn, vn, lam_new
-        if t == 1.0 and gain < MODEL_TOL_STEP and (not active or abs(v[1]) < C_TOL):
+        if t == 1.0 and gain < MODEL_TOL_STEP and (not active or abs(v[1]) < C_TOL_POLISHABLE):
             # a full Newton step predicted to gain < MODEL_TOL_STEP leaves ~rho^2 of that,
             # rho the relative error of the (warm) Hessians, ~0.01: below MODEL_TOL, so
             # converged without the next gradient
