@@ -257,26 +257,33 @@ class _Flight:
         return math.asin(max(-SIN_HOLD_MAX, min(SIN_HOLD_MAX, s)))
 
     def rhs(self, alpha, thrust):
+        """f(t, y) of the equations of motion with alpha a constant, HOLD or a law alpha(t, y)."""
         if alpha is HOLD:
             def f_hold(t, y):
-                return self.rhs(self.hold_alpha(y), thrust)(t, y)
+                a = self.hold_alpha(y)
+                return self.derivatives(y, a, math.cos(a), math.sin(a), thrust)
             return f_hold
         if callable(alpha):  # a steering law alpha(t, y) (guidance = "optimal")
             def f_law(t, y):
-                return self.rhs(alpha(t, y), thrust)(t, y)
+                a = alpha(t, y)
+                return self.derivatives(y, a, math.cos(a), math.sin(a), thrust)
             return f_law
         ca, sa = math.cos(alpha), math.sin(alpha)
 
         def f(t, y):
-            self.nfev += 1
-            r, _, v, gam, m = y[0], y[1], y[2], y[3], y[4]
-            g = gravity_scalar(r - R_EARTH)
-            a_t = thrust / m
-            sg, cg = math.sin(gam), math.cos(gam)
-            return (v * sg, v * cg / r, a_t * ca - g * sg,
-                    a_t * sa / v - (g / v - v / r) * cg, -self.mass_flow if thrust else 0.0,
-                    gravity_loss_rate(g, gam), steering_loss_rate(thrust, alpha, m), a_t)
+            return self.derivatives(y, alpha, ca, sa, thrust)
         return f
+
+    def derivatives(self, y, alpha, ca, sa, thrust):
+        """dy/dt (Eq. 3.24-3.25 with the centripetal term, module docstring; losses Eq. 3.16-3.18)."""
+        self.nfev += 1
+        r, _, v, gam, m = y[0], y[1], y[2], y[3], y[4]
+        g = gravity_scalar(r - R_EARTH)
+        a_t = thrust / m
+        sg, cg = math.sin(gam), math.cos(gam)
+        return (v * sg, v * cg / r, a_t * ca - g * sg,
+                a_t * sa / v - (g / v - v / r) * cg, -self.mass_flow if thrust else 0.0,
+                gravity_loss_rate(g, gam), steering_loss_rate(thrust, alpha, m), a_t)
 
     def integrate(self, label, alpha, thrust, t0, y0, t_max, events):
         sol = solve_ivp(self.rhs(alpha, thrust), (t0, t_max), y0, method="DOP853", rtol=RTOL,
