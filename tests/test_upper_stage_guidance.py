@@ -260,3 +260,8 @@ def test_mission_in_optimal_mode_reports_margin_and_constraint():
     names = [c[0] for c in constraint_specs(config)]
     assert "upper_stage_coast_floor_margin_km" in names
     assert "upper_stage_cutoff_flight_path_angle_deg" not in names  # cuts off descending by design
+
+
+def test_floor_above_the_orbit_is_degenerate_input():
+    with pytest.raises(om.AnalysisError, match="coast floor .* is not below the target orbit"):
+        simulate_upper_stage(inputs(coast_floor_altitude=600e3))

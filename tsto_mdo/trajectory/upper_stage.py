@@ -498,6 +498,11 @@ def simulate_upper_stage(inputs: UpperStageInputs, keep_history: bool = True,
         return fly_dymos_mode(state0, m0, m_burnout, inputs.thrust, inputs.orbit_altitude,
                               inputs.coast_floor_altitude, **common)
     if inputs.guidance == "optimal":
+        if inputs.coast_floor_altitude >= inputs.orbit_altitude:
+            raise AnalysisError(f"upper stage guidance: the coast floor ({inputs.coast_floor_altitude / 1e3:.0f} km)"
+                                f" is not below the target orbit ({inputs.orbit_altitude / 1e3:.0f} km): "
+                                "no coast to its apogee can stay above it")
+
         def fly(law, history=False):
             return fly_from_state(state0, m0, m_burnout, inputs.thrust, inputs.orbit_altitude,
                                   coast_floor_altitude=inputs.coast_floor_altitude, keep_history=history,
@@ -506,8 +511,10 @@ def simulate_upper_stage(inputs: UpperStageInputs, keep_history: bool = True,
         res = sol.result
         if keep_history:  # the converged flight again, with its history
             res = fly(LinearTangentSteering(*sol.parameters, state0.range_angle), history=True)
-        return dataclasses.replace(res, steering_parameters=sol.parameters, guidance_flights=sol.flights,
-                                   guidance_warm_start=sol.warm_start)
+        # a coast below the floor (no law could keep it) is not a valid flight to orbit
+        reached = res.reached and sol.feasible
+        return dataclasses.replace(res, reached=reached, steering_parameters=sol.parameters,
+                                   guidance_flights=sol.flights, guidance_warm_start=sol.warm_start)
     return fly_from_state(state0, m0, m_burnout, inputs.thrust, inputs.orbit_altitude,
                           inputs.steering_aoa, inputs.steering_duration, inputs.coast_floor_altitude,
                           keep_history, st.time, tri.inertial_azimuth, inputs.orbit_inclination, tri,

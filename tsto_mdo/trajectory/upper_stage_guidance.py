@@ -53,10 +53,13 @@ small Newton here. Converged when a step's predicted gain is below 1e-8 kg with 
 met within 1 cm; then the floor is polished along its normal to 1e-6 m.
 
 Unreachable orbit: the propellant remaining of the best flight is negative (virtual
-propellant, see upper_stage.py), ``reached`` False. If no law flown keeps the coast above
-the floor, the law of the largest margin is reported (negative margin). Either figure is
-smooth in the staging state, so an outer optimizer sees a gradient back toward
-feasibility.
+propellant, see upper_stage.py), ``reached`` False, smooth in the staging state, so an
+outer optimizer sees a gradient back toward feasibility. The floor can practically always
+be kept (a steeper climb cuts off higher, virtual propellant pays for it); if no law flown
+keeps it, the law of the largest margin found is reported with ``reached`` False and the
+negative margin (that maximum is not smooth: it sits on the kink of the lowest coast
+altitude at a level cut-off). A floor at or above the target orbit is degenerate input
+(AnalysisError).
 
 Smoothness for outer finite differences: at the optimum the Lagrangian is stationary in
 the parameters, so an error d in them moves the propellant by O(d^2) only, and the
@@ -241,8 +244,15 @@ def _cold(model, warm_start) -> GuidanceSolution:
                                again.result.propellant_remaining > sol.result.propellant_remaining):
             sol = again
         return sol
-    x_best = max(model.flown(), key=lambda t: t[1][1])[0]  # the floor cannot be kept
-    return _newton(model, x_best, None, max_margin=True, iterations=sol.iterations)
+    # the floor cannot be kept: the largest margin (its maximum may sit on the kink of the
+    # lowest coast altitude at a level cut-off, where Newton stalls: keep the best flown)
+    x_best = max(model.flown(), key=lambda t: t[1][1])[0]
+    sol = _newton(model, x_best, None, max_margin=True, iterations=sol.iterations)
+    x_best = max(model.flown(), key=lambda t: t[1][1])[0]
+    if model.values(x_best)[1] > sol.result.coast_floor_margin / MARGIN_SCALE:
+        sol = dataclasses.replace(sol, result=model.flight(x_best), converged=False,
+                                  warm_start=dataclasses.replace(sol.warm_start, parameters=tuple(x_best)))
+    return sol
 
 
 def _slsqp(model, x0):
