@@ -527,13 +527,16 @@ def fly_dymos_mode(state: InPlaneState, m0: float, m_burnout: float, thrust: Sta
     only here: it needs dymos, an optional dependency)."""
     try:
         from .upper_stage_dymos import fly_dymos
+        res = fly_dymos(state, m0, m_burnout, thrust, orbit_altitude, coast_floor_altitude, **kwargs)
     except ModuleNotFoundError as exc:
         if exc.name not in (f"{__package__}.upper_stage_dymos", "dymos"):
             raise
         raise CaseError(f"upper_stage.guidance = \"dymos\" cannot run here: {exc} (it needs the Dymos "
                         "reference solver tsto_mdo/trajectory/upper_stage_dymos.py and the dymos "
                         "package, in the optional extra); use guidance = \"optimal\" or \"steps\"") from None
-    return fly_dymos(state, m0, m_burnout, thrust, orbit_altitude, coast_floor_altitude, **kwargs)
+    if math.isnan(res.coast_floor_margin):  # the same definition as the other modes
+        res = dataclasses.replace(res, coast_floor_margin=res.min_altitude - coast_floor_altitude)
+    return res
 
 
 def _result(y, times, fl, state0, thrust, m0, m_burnout, inclination, tri, t_offset) -> UpperStageResult:
