@@ -67,6 +67,7 @@ from ..case import CaseConfig, CaseError, load_case, to_dict, with_overrides
 from ..components.errors import discipline_from_traceback
 from ..groups.mission import DESIGN_VARIABLES
 from ..outdir import atomic_write_text, output_lock
+from ..physics.checks import require_positive
 from . import doe_worker
 
 
@@ -507,9 +508,9 @@ def _doe_inputs(doe) -> set[str]:
 
 
 def _positive(name, v):
-    if isinstance(v, str) or not v > 0:
+    if isinstance(v, str):
         raise DoeError(f"factor {name} = {v!r}: must be a number > 0")
-    return float(v)
+    return float(require_positive(f"factor {name}", v, error=DoeError))
 
 
 def _as_case_value(config, dotted: str, value: float):
@@ -584,6 +585,7 @@ def _record_names() -> list[str]:
 
 def _build_problem(config: CaseConfig, comm=None):
     import openmdao.api as om
+
     from ..groups.mission import Mission
     kwargs = {"comm": comm} if comm is not None else {}
     return om.Problem(model=Mission(config=config), reports=False, **kwargs)

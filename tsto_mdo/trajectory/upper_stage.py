@@ -77,11 +77,25 @@ from scipy.integrate import solve_ivp
 from ..case import CaseError
 from ..constants import G0, R_EARTH
 from ..environment.gravity import gravity_scalar
-from ..physics.orbits import (MU_EQ314, InPlaneState, VelocityTriangle, apsides_scalar,
-                              apsis_crossing, staging_to_inertial, sso_inclination,
-                              velocity_triangle, yaw_loss_estimate)
+from ..physics.checks import require_positive
+from ..physics.orbits import (
+    MU_EQ314,
+    InPlaneState,
+    VelocityTriangle,
+    apsides_scalar,
+    apsis_crossing,
+    sso_inclination,
+    staging_to_inertial,
+    velocity_triangle,
+    yaw_loss_estimate,
+)
 from .history import History
-from .losses import DeltaVBudget, gravity_loss_rate, steering_loss_rate, tsiolkovsky_delta_v
+from .losses import (
+    DeltaVBudget,
+    gravity_loss_rate,
+    steering_loss_rate,
+    tsiolkovsky_delta_v,
+)
 from .states import StageThrust, StagingState
 from .upper_stage_guidance import LinearTangentSteering, solve_linear_tangent
 
@@ -126,13 +140,13 @@ class UpperStageInputs:
         if self.guidance != "steps" and self.steering_aoa:
             raise ValueError(f"guidance = {self.guidance!r} chooses its own steering: give no steering "
                              f"steps ({len(self.steering_aoa)} given)")
-        _positive("dry_mass", self.dry_mass)
-        _positive("propellant_mass", self.propellant_mass)
+        require_positive("dry_mass", self.dry_mass)
+        require_positive("propellant_mass", self.propellant_mass)
         if not self.payload_mass >= 0.0:
             raise ValueError(f"payload_mass = {self.payload_mass} kg must be >= 0")
-        _positive("thrust.thrust_vac", self.thrust.thrust_vac)
-        _positive("thrust.mass_flow", self.thrust.mass_flow)
-        _positive("orbit_altitude", self.orbit_altitude)
+        require_positive("thrust.thrust_vac", self.thrust.thrust_vac)
+        require_positive("thrust.mass_flow", self.thrust.mass_flow)
+        require_positive("orbit_altitude", self.orbit_altitude)
         if len(self.steering_aoa) != len(self.steering_duration):
             raise ValueError(f"steering_aoa ({len(self.steering_aoa)} steps) and steering_duration "
                              f"({len(self.steering_duration)} steps) must have the same length")
@@ -151,7 +165,7 @@ class UpperStageInputs:
         if not abs(self.staging.flight_path_angle) <= 0.5 * math.pi:
             raise ValueError(f"staging flight-path angle {math.degrees(self.staging.flight_path_angle)} "
                              "deg outside [-90, 90] deg")
-        _positive("staging.velocity", self.staging.velocity)
+        require_positive("staging.velocity", self.staging.velocity)
 
     @classmethod
     def from_case(cls, config, staging: StagingState, thrust: StageThrust, dry_mass: float,
@@ -169,11 +183,6 @@ class UpperStageInputs:
                    steering_end_gamma=steering_end_gamma(upper.steering),
                    northbound=mission.launch_heading == "north",
                    coast_floor_altitude=upper.coast_floor_altitude_km * 1e3, guidance=upper.guidance)
-
-
-def _positive(name, value):
-    if not value > 0.0:
-        raise ValueError(f"{name} = {value} must be > 0")
 
 
 def steering_end_gamma(steps) -> tuple[float, ...]:
