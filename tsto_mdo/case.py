@@ -500,8 +500,9 @@ class Doe:
     # names of tsto_mdo.drivers.doe.OUTPUTS for the CSV and plots (empty = its default set)
     outputs: tuple[str, ...] = spec(())
     # "evaluate": each point is run once; "close": each point is closed by an optimisation
-    # (`tsto close`'s problem, or the case's own [optimize] block), tsto_mdo.drivers.doe_close
-    each_case: Literal["evaluate", "close"] = spec("evaluate")
+    # (`tsto close`'s problem, or the case's own [optimize] block), tsto_mdo.drivers.doe_close;
+    # "close_guided": closed with the self-steering upper stage (`tsto close --guidance optimal`)
+    each_case: Literal["evaluate", "close", "close_guided"] = spec("evaluate")
 
 
 @section

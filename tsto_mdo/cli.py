@@ -109,7 +109,7 @@ def _cmd_close(args) -> int:
 
         from .drivers.close import close
         try:
-            result = close(config, out, free_ascent=args.free_ascent)
+            result = close(config, out, free_ascent=args.free_ascent, guidance=args.guidance)
         except AnalysisError as exc:  # the start point (or its first gradient) cannot be analysed
             return _optimize_failed(config, out, exc)
     print(result.report)
@@ -184,7 +184,9 @@ def build_parser() -> argparse.ArgumentParser:
     add("optimize", _cmd_optimize, "optimise the case's [optimize] design variables")
     cl = add("close", _cmd_close, "close the design: least upper-stage PMF, back on the runway, in orbit")
     cl.add_argument("--free-ascent", action="store_true",
-                    help="also free the first-stage ascent law (pull-up Mach and extra alpha)")
+                    help="also free the first-stage ascent law (pull-up delay and extra alpha)")
+    cl.add_argument("--guidance", choices=("steps", "optimal", "dymos"),
+                    help="fly the upper stage in this guidance mode instead of the case's own")
     doe = add("doe", _cmd_doe, "run (or resume) the case's [doe] sweep: results.csv and plots")
     doe.add_argument("--procs", type=int, default=1, help="MPI processes (re-launches under mpirun)")
     doe.add_argument("--hostfile", help="MPI host file (cluster runs), passed to mpirun")

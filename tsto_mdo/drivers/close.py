@@ -96,11 +96,16 @@ def binding_requirement(summary: dict) -> tuple[str, float]:
 
 
 def close(path_or_config, out_dir: str | Path | None = None, *, verbose: bool = True,
-          comm=None, free_ascent: bool = False) -> ClosureResult:
+          comm=None, free_ascent: bool = False, guidance: str | None = None) -> ClosureResult:
     """Close the design (see module docstring); writes what ``tsto optimize`` writes, and
-    ``closure`` in the summary: status, binding requirement, worst violation."""
+    ``closure`` in the summary: status, binding requirement, worst violation.
+    ``guidance``: fly the upper stage in that mode ("optimal", "dymos") instead of the case's
+    own (its alpha steps are then dropped: the upper stage steers itself)."""
     from .optimize import optimize
     config = path_or_config if isinstance(path_or_config, CaseConfig) else load_case(path_or_config)
+    if guidance is not None and guidance != config.upper_stage.guidance:
+        config = with_overrides(config, {"upper_stage.guidance": guidance, "upper_stage.steering": []}
+                                if guidance != "steps" else {"upper_stage.guidance": guidance})
     problem = closure_config(config, free_ascent=free_ascent)
     result = optimize(problem, out_dir, verbose=verbose, comm=comm)
     summary = result.summary

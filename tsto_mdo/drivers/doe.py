@@ -643,10 +643,10 @@ def run_cases(config: CaseConfig, planned: list[PlannedCase], records: Path, att
     for r in failed_setup:
         if on_setup_failure:
             on_setup_failure(r)
-    if config.doe.each_case == "close":  # one optimisation per point, not a DOEDriver
+    if config.doe.each_case != "evaluate":  # one optimisation per point, not a DOEDriver
         from .doe_close import run_closed_cases
         run_closed_cases([r for r in resolved if not r.error], records, attempt, rank=rank, on_case=on_case,
-                         comm=comm)
+                         comm=comm, guidance="optimal" if config.doe.each_case == "close_guided" else None)
         return failed_setup
     for g, (skey, cases) in enumerate(_group([r for r in resolved if not r.error]).items()):
         stem = f"{attempt}-g{g:03d}-{skey}-r{rank}"
@@ -1060,7 +1060,7 @@ def _sweep(config, plan, outputs, out: Path, t0: float, *, procs, fresh, hostfil
     result = DoeResult(plan, read_records(records), setup_failures, out, outputs=outputs,
                        wall_time_s=time.perf_counter() - t0, ran=len(pending), source=config.source)
     result.csv_path = write_csv(result, out / "results.csv")
-    if config.doe.each_case == "close" and not interrupted:
+    if config.doe.each_case != "evaluate" and not interrupted:
         from .doe_close import rerun_best
         result.best = rerun_best(config, result, out / "best")
     if plots and not interrupted:

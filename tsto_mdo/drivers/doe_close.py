@@ -33,7 +33,7 @@ def _lookup(summary: dict, dotted: str) -> float:
     return float(node) if isinstance(node, (int, float)) else math.nan
 
 
-def closed_point_record(case_id: str, resolved, comm=None) -> dict:
+def closed_point_record(case_id: str, resolved, comm=None, guidance: str | None = None) -> dict:
     """Close one resolved DOE point; the JSON record (never raises for an analysis failure)."""
     import openmdao.api as om
 
@@ -41,7 +41,7 @@ def closed_point_record(case_id: str, resolved, comm=None) -> dict:
     from .close import close
     from .doe import OUTPUTS
     try:
-        res = close(resolved.full_config, None, verbose=False, comm=comm)
+        res = close(resolved.full_config, None, verbose=False, comm=comm, guidance=guidance)
     except (om.AnalysisError, CaseError, ValueError, RuntimeError) as exc:
         return {"case_id": case_id, "success": False, "message": f"{type(exc).__name__}: {exc}",
                 "outputs": {}, "extra": {"closure.status": "failed"}}
@@ -68,12 +68,12 @@ def _append(path: Path, record: dict) -> None:
 
 
 def run_closed_cases(resolved: list, records: Path, attempt: str, *, rank: int = 0,
-                     on_case=None, comm=None) -> None:
+                     on_case=None, comm=None, guidance: str | None = None) -> None:
     """Close this rank's resolved points one by one, each recorded as soon as it is done
     (``comm``: the rank's own communicator under MPI, COMM_SELF)."""
     path = records / (attempt + CLOSED_SUFFIX.format(rank=rank))
     for r in resolved:
-        rec = closed_point_record(r.planned.case_id, r, comm=comm)
+        rec = closed_point_record(r.planned.case_id, r, comm=comm, guidance=guidance)
         _append(path, rec)
         if on_case is not None:
             on_case(bool(rec["success"]))
@@ -115,6 +115,7 @@ def rerun_best(config, result, out_dir: Path) -> dict | None:
         return None
     best = min(rows, key=lambda r: r["closure.propellant_mass_fraction"])
     planned = next(p for p in result.plan if p.case_id == best["case_id"])
-    res = close(resolve_case(config, planned).full_config, out_dir, verbose=False)
+    guidance = "optimal" if config.doe.each_case == "close_guided" else None
+    res = close(resolve_case(config, planned).full_config, out_dir, verbose=False, guidance=guidance)
     return {"label": best["label"], "case_id": best["case_id"], "status": res.status,
             "propellant_mass_fraction": res.propellant_mass_fraction, "out_dir": str(out_dir)}
