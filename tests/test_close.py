@@ -55,13 +55,14 @@ def test_a_design_that_cannot_close_says_so(tmp_path):
     assert (tmp_path / "out" / "optimum.toml").is_file()
 
 
-@pytest.mark.slow
-def test_close_baseline(tmp_path):
-    """Closed baseline: on the runway within 10 m, in orbit, PMF below the unclosed baseline's."""
+@pytest.mark.parametrize("guidance", [pytest.param(None, marks=pytest.mark.slow), "optimal"])
+def test_close_baseline(tmp_path, guidance):
+    """Closed baseline: on the runway within 10 m, in orbit, PMF below the unclosed baseline's
+    (the case's own alpha steps: slow; the self-steering upper stage: three variables)."""
     config = load_case(CASES / "baseline.toml")
     from tsto_mdo.drivers.run_case import run_case
     unclosed = run_case(config, None, plots=False).summary["upper_stage"]["propellant_mass_fraction"]
-    res = close(config, tmp_path, verbose=False)
+    res = close(config, tmp_path, verbose=False, guidance=guidance)
     s = res.optimization.summary
     assert res.status == "closed"
     assert abs(s["return"]["downrange_at_landing_km"]) <= 0.010

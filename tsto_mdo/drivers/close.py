@@ -83,6 +83,10 @@ def closure_config(config: CaseConfig, *, free_ascent: bool = False) -> CaseConf
     raw_opt = to_dict(config.optimize)
     raw_opt["design_variables"] = closure_design_variables(config, free_ascent=free_ascent)
     raw_opt["objective"] = "upper_stage.propellant_mass_fraction"
+    # central differences: the event-driven trajectories are piecewise smooth, and a forward
+    # step that crosses a segment change points the line search the wrong way (measured: the
+    # guided baseline closes in 6 SLSQP iterations with central, wanders 40 with forward)
+    raw_opt["fd_form"] = "central"
     return with_overrides(config, {"optimize": raw_opt})
 
 
