@@ -51,6 +51,7 @@ from .optimizers import OptimizerChoice, resolve_optimizer
 # name, lower, upper, ref. Burn 1 of the upper stage must end climbing (flight-path angle
 # >= 0): then the coast rises straight to apogee, far from the 80 km floor below which the
 # analysis fails (a cut-off while descending coasts round through a low perigee).
+UNTIGHTENED = ("upper_stage_coast_floor_margin_km",)
 DEFAULT_CONSTRAINTS = (("downrange_at_landing_km", None, 0.0, 10.0),
                        ("propellant_remaining_kg", 0.0, None, 10.0),
                        ("upper_stage_cutoff_flight_path_angle_deg", 0.0, None, 5.0))
@@ -169,9 +170,12 @@ def build_optimization_problem(config: CaseConfig, recorder_path: str | Path | N
                              ref0=[t[2] for t in items], ref=[t[3] for t in items])
     obj_path, obj_units = OBJECTIVES[opt.objective]
     model.add_objective(obj_path, units=obj_units, ref=opt.objective_ref)
-    margin = choice.feasibility_tol  # tightened by the optimizer's tolerance (module docstring)
     for name, lo, up, ref in specs:
         path, units = CONSTRAINTS[name]
+        # tightened by the optimizer's tolerance (module docstring), except the coast-floor
+        # margin of a self-steering upper stage: its inner solve puts the coast on the floor
+        # whenever the floor binds (margin 0 to 1e-6 m), so no outer step can buy slack there
+        margin = 0.0 if name in UNTIGHTENED else choice.feasibility_tol
         model.add_constraint(path, lower=None if lo is None else lo + margin * ref,
                              upper=None if up is None else up - margin * ref, units=units, ref=ref)
     model.approx_totals(method="fd", step=opt.fd_step, step_calc="rel_avg", form=opt.fd_form)
