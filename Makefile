@@ -19,7 +19,7 @@ $(VENV)/.installed: $(VENV)/bin/activate pyproject.toml
 # The MPI tests need OpenMPI (system packages, root + apt-get as on CI) and mpi4py; without
 # them those tests are skipped with the reason.
 $(VENV)/.installed-test: $(VENV)/.installed pyproject.toml
-	$(PIP) install -q -e '.[test,doe]'
+	$(PIP) install -q -e '.[test,doe,dymos]'
 	@command -v mpirun >/dev/null 2>&1 || { \
 	  if command -v apt-get >/dev/null 2>&1 && [ "$$(id -u)" = 0 ]; then \
 	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq openmpi-bin libopenmpi-dev; \

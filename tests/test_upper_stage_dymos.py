@@ -27,7 +27,7 @@ def steps():
 @pytest.fixture(scope="module")
 def coarse():
     """One coarse-grid solve from the thesis staging state (about 10-20 s)."""
-    return usd.simulate_upper_stage_dymos(inputs(), grid=usd.COARSE_GRID)
+    return usd.simulate_upper_stage_dymos(inputs(), grid=usd.COARSE_GRID, verify=True)
 
 
 def used(res):
@@ -92,8 +92,9 @@ def test_dymos_orbit_floor_and_history(coarse):
     assert coarse.apogee_altitude == pytest.approx(600e3, abs=1e3)
     assert coarse.perigee_altitude == pytest.approx(600e3, abs=1e3)
     assert coarse.min_altitude >= 80e3 - 1.0
-    # the re-integrated (dymos simulate) flight lands on the same orbit: transcription error
-    assert coarse.info["simulated_apogee_altitude"] == pytest.approx(600e3, abs=1e3)
+    # the steering re-integrated from staging (Dymos simulate, chained) reaches nearly the same
+    # orbit: the transcription error of the coarse grid is 3.5 km in apogee, 0.5 km in perigee
+    assert coarse.info["simulated_apogee_altitude"] == pytest.approx(600e3, abs=5e3)
     assert coarse.info["simulated_perigee_altitude"] == pytest.approx(600e3, abs=1e3)
     assert coarse.solver in ("IPOPT (pyOptSparse)", "SLSQP (ScipyOptimizeDriver)")
     h = coarse.history
@@ -118,8 +119,12 @@ def test_below_ground_raises_analysis_error():
 
 
 @pytest.mark.slow
-def test_default_grid_agrees_with_coarse(coarse):
-    """Grid convergence of the reference: the default grid within 1 kg of the coarse one."""
-    fine = usd.simulate_upper_stage_dymos(inputs(), keep_history=False)
+def test_default_grid_agrees_with_coarse_and_flies_to_orbit(coarse, steps):
+    """Grid convergence of the reference: the default grid within 1 kg of the coarse one,
+    and its steering, re-integrated from staging, reaches the orbit within 1 km
+    (measured: 0.2 km apogee, 0.02 km perigee)."""
+    fine = usd.simulate_upper_stage_dymos(inputs(), keep_history=False, verify=True)
     assert used(fine) == pytest.approx(used(coarse), abs=1.0)
-    assert fine.reached
+    assert fine.reached and used(fine) <= used(steps)
+    assert fine.info["simulated_apogee_altitude"] == pytest.approx(600e3, abs=1e3)
+    assert fine.info["simulated_perigee_altitude"] == pytest.approx(600e3, abs=1e3)

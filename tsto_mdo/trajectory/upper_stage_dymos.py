@@ -36,10 +36,13 @@ A solve that does not converge raises om.AnalysisError with the optimizer's mess
 """
 from __future__ import annotations
 
+import contextlib
+import io
 import math
 import os
+import tempfile
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import openmdao.api as om
@@ -67,8 +70,10 @@ ALPHA_LIMIT = 0.5 * math.pi  # |alpha| <= 90 deg, as the step profiles
 IPOPT_TOL = 1e-6  # IPOPT tol, constraint and complementarity tolerances (scaled problem)
 SLSQP_TOL = 1e-8  # SLSQP ftol on the scaled objective
 MAX_ITER = 500
+PRINT_LEVEL = 0  # IPOPT print_level (5 to watch the iterations)
 # Step profiles tried for the initial guess: (alpha of step 1 [deg], its duration [s]),
 # then +10 deg (the case's second step) until burn 1 ends.
+_COLORINGS = {}  # total-derivative colorings per (grid, solver), computed once per process
 GUESS_STEPS = tuple((a, d) for a in (-35.0, -25.0, -15.0, -5.0) for d in (170.0, 110.0, 60.0))
 
 
@@ -175,12 +180,12 @@ def _driver(optimizer: str | None):
     use_ipopt = ipopt_available() if optimizer is None else optimizer == "IPOPT"
     if use_ipopt:
         drv = om.pyOptSparseDriver(optimizer="IPOPT", print_results=False)
-        # the settings the Dymos documentation recommends for pseudospectral problems
-        drv.opt_settings.update({"print_level": int(os.environ.get("TSTO_DYMOS_PRINT", 0)),
+        # mostly the settings the Dymos documentation suggests for pseudospectral problems
+        drv.opt_settings.update({"print_level": PRINT_LEVEL,
                                  "tol": IPOPT_TOL, "constr_viol_tol": IPOPT_TOL, "compl_inf_tol": IPOPT_TOL,
                                  "acceptable_tol": 10 * IPOPT_TOL, "max_iter": MAX_ITER, "mu_init": 1e-3,
                                  "nlp_scaling_method": "gradient-based", "alpha_for_y": "safer-min-dual-infeas",
-                                 "mu_strategy": os.environ.get("TSTO_MU", "adaptive"), "bound_mult_init_method": "mu-based"})
+                                 "mu_strategy": "adaptive", "bound_mult_init_method": "mu-based"})
         name = "IPOPT (pyOptSparse)"
     elif optimizer in (None, "SLSQP"):
         drv = om.ScipyOptimizeDriver(optimizer="SLSQP", tol=SLSQP_TOL, maxiter=MAX_ITER, disp=False)
@@ -236,8 +241,11 @@ def _build(grid, r_t, v_t, floor_altitude, m_floor, optimizer):
     burn2.add_objective("m", loc="final", ref=-1e3)
     traj.link_phases(list(PHASES), vars=["*"])
     prob.driver, solver = _driver(optimizer)
-    prob.setup(force_alloc_complex=False)
-    return prob, traj, solver
+    key = (grid, solver)
+    if key in _COLORINGS:  # the total-derivative sparsity depends on the grid only
+        prob.driver.use_fixed_coloring(_COLORINGS[key])
+    prob.setup()
+    return prob, traj, solver, key
 
 
 def _guess_flight(state, m0, m_burnout, thrust, orbit_altitude, floor):
@@ -309,6 +317,22 @@ def simulate_upper_stage_dymos(inputs: UpperStageInputs, keep_history: bool = Tr
                      triangle=tri, **kw)
 
 
+@contextlib.contextmanager
+def _scratch_workdir():
+    """OpenMDAO writes each problem's outputs (coloring, IPOPT.out) under its work
+    directory, the current one by default: point it at a temporary directory instead."""
+    old = os.environ.get("OPENMDAO_WORKDIR")
+    with tempfile.TemporaryDirectory(prefix="tsto_dymos_") as tmp:
+        os.environ["OPENMDAO_WORKDIR"] = tmp
+        try:
+            yield
+        finally:
+            if old is None:
+                os.environ.pop("OPENMDAO_WORKDIR", None)
+            else:
+                os.environ["OPENMDAO_WORKDIR"] = old
+
+
 def _timeseries(prob, name, key):
     return prob.get_val(f"traj.{name}.timeseries.{key}").ravel()
 
@@ -317,7 +341,8 @@ def fly_dymos(state: InPlaneState, m0: float, m_burnout: float, thrust: StageThr
               orbit_altitude: float, coast_floor_altitude: float = 80e3, *, keep_history: bool = True,
               t_offset: float = 0.0, heading: float = 0.0, inclination: float = math.nan,
               triangle: VelocityTriangle | None = None, grid: tuple[int, int, int] = DEFAULT_GRID,
-              optimizer: str | None = None, guess: UpperStageResult | None = None) -> DymosUpperStageResult:
+              optimizer: str | None = None, guess: UpperStageResult | None = None,
+              verify: bool = False) -> DymosUpperStageResult:
     """Least-propellant flight burn 1 -> coast -> burn 2 from an inertial in-plane ``state``
     to the circular orbit at ``orbit_altitude``, steering free (Dymos, see module docstring).
 
@@ -342,24 +367,52 @@ def fly_dymos(state: InPlaneState, m0: float, m_burnout: float, thrust: StageThr
                                    f"{GUESS_STEPS} (alpha deg, s) can be flown from this staging state")
     elif guess.history is None or guess.initial_state != state or guess.history.mass[0] != m0:
         raise ValueError("guess: a fly_from_state result from this state and m0 with keep_history=True is needed")
-    prob, traj, solver = _build(tuple(grid), r_t, v_t, coast_floor_altitude,
-                                MASS_FLOOR_FRACTION * m_burnout, optimizer)
-    _set_guess(prob, traj, guess, thrust)  # also the fixed initial state: the guess starts there
-    try:
-        result = prob.run_driver()
-    except om.AnalysisError as exc:
-        raise om.AnalysisError(f"upper stage (dymos, {solver}): {exc}") from None
-    if not result.success:
-        raise om.AnalysisError(f"upper stage (dymos, {solver}): the optimizer did not converge "
-                               f"({result.exit_status}; {result.iter_count} iterations)")
-    out = _result(prob, state, m0, m_burnout, thrust, r_t, inclination, triangle, t_offset, heading,
-                  keep_history, solver)
-    info = {"grid": tuple(grid), "order": ORDER, "iterations": result.iter_count,
-            "model_evaluations": result.model_evals, "wall_time_s": time.perf_counter() - wall0,
-            "guess_propellant_used_kg": m0 - m_burnout - guess.propellant_remaining,
-            "optimizer_message": result.exit_status}
-    from dataclasses import replace
+    with _scratch_workdir():
+        prob, traj, solver, key = _build(tuple(grid), r_t, v_t, coast_floor_altitude,
+                                         MASS_FLOOR_FRACTION * m_burnout, optimizer)
+        _set_guess(prob, traj, guess, thrust)  # also the fixed initial state: the guess starts there
+        try:
+            result = prob.run_driver()
+        except om.AnalysisError as exc:
+            raise om.AnalysisError(f"upper stage (dymos, {solver}): {exc}") from None
+        if prob.driver._coloring_info.coloring is not None:
+            _COLORINGS.setdefault(key, prob.driver._coloring_info.coloring)
+        if not result.success:
+            raise om.AnalysisError(f"upper stage (dymos, {solver}): the optimizer did not converge "
+                                   f"({result.exit_status}; {result.iter_count} iterations)")
+        out = _result(prob, state, m0, m_burnout, thrust, r_t, inclination, triangle, t_offset, heading,
+                      keep_history, solver)
+        info = {"grid": tuple(grid), "order": ORDER, "iterations": result.iter_count,
+                "model_evaluations": result.model_evals,
+                "guess_propellant_used_kg": m0 - m_burnout - guess.propellant_remaining,
+                "optimizer_message": result.exit_status}
+        if verify:
+            info.update(_verify(traj))
+    info["wall_time_s"] = time.perf_counter() - wall0
     return replace(out, info=info)
+
+
+STATES = ("r", "theta", "V", "gamma", "m", "gravity_loss", "steering_loss", "ideal_dv")
+
+
+def _verify(traj) -> dict:
+    """Transcription check: integrate the ODE (Dymos simulate: solve_ivp RK45, rtol 1e-9) under the solution's
+    interpolated steering, each phase starting where the previous simulated phase ended
+    (Dymos' simulate starts every phase from its collocated state, so the chaining is done
+    here), and report the orbit reached and the final-state differences."""
+    with contextlib.redirect_stdout(io.StringIO()):  # Dymos prints "Simulating trajectory"
+        sim = traj.simulate(reports=False)  # RK45, rtol = atol = 1e-9 (the Dymos defaults)
+    for prev, nxt in zip(PHASES[:-1], PHASES[1:]):
+        for k in STATES:
+            sim.set_val(f"traj.phases.{nxt}.integrator.states:{k}",
+                        sim.get_val(f"traj.phases.{prev}.integrator.states_out:{k}")[-1])
+        sim.run_model()
+    end = {k: float(sim.get_val(f"traj.phases.burn2.integrator.states_out:{k}")[-1, 0]) for k in STATES}
+    ra, rp = apsides_scalar(end["r"], end["V"], end["gamma"])
+    col = {k: float(traj.phases._get_subsystem("burn2").get_val(f"timeseries.{k}")[-1, 0]) for k in STATES}
+    return {"simulated_apogee_altitude": ra - R_EARTH, "simulated_perigee_altitude": rp - R_EARTH,
+            "simulated_final_radius_error_m": end["r"] - col["r"],
+            "simulated_final_speed_error_m_s": end["V"] - col["V"]}
 
 
 def _result(prob, state0, m0, m_burnout, thrust, r_t, inclination, tri, t_offset, heading,
