@@ -80,9 +80,12 @@ def comparison_table(grid=DEFAULT_GRID) -> list[dict]:
             steps, why = None, str(exc)
         else:
             why = ""
-        res = simulate_upper_stage_dymos(inp, keep_history=False, grid=grid)
+        res = simulate_upper_stage_dymos(inp, keep_history=False, grid=grid, verify=True)
         rows.append({"label": label, "dymos_kg": propellant_used(inp, res), "steps_kg": steps,
-                     "steps_error": why, "solver": res.solver, "iterations": res.info["iterations"],
+                     "steps_error": why, "best_guess_steps_kg": res.info["guess_propellant_used_kg"],
+                     "sim_apogee_error_km": (res.info["simulated_apogee_altitude"] - inp.orbit_altitude) / 1e3,
+                     "sim_perigee_error_km": (res.info["simulated_perigee_altitude"] - inp.orbit_altitude) / 1e3,
+                     "solver": res.solver, "iterations": res.info["iterations"],
                      "wall_s": res.info["wall_time_s"], "min_coast_altitude_km": res.min_altitude / 1e3,
                      "cutoff_gamma_deg": math.degrees(res.cutoff_flight_path_angle),
                      "coast_s": res.coast_duration, "reached": res.reached})
@@ -93,13 +96,17 @@ def main(repeats: int = 3) -> dict:
     rows = comparison_table()
     print(f"Dymos least-propellant reference vs the case's steering steps ({rows[0]['solver']}, "
           f"grid {DEFAULT_GRID} Radau segments)")
-    print(f"{'staging state':40s} {'dymos kg':>9s} {'steps kg':>9s} {'saved kg':>9s} {'cutoff deg':>10s} "
-          f"{'coast s':>8s} {'min alt km':>10s} {'iter':>5s}")
+    print("steps = the case's steering; best grid = the cheapest flyable of the initial-guess step "
+          "profiles (GUESS_STEPS); sim = apogee / perigee error [km] of the steering re-integrated from staging")
+    print(f"{'staging state':40s} {'dymos kg':>9s} {'steps kg':>9s} {'saved kg':>9s} {'best grid':>9s} "
+          f"{'cutoff deg':>10s} {'coast s':>8s} {'min alt km':>10s} {'sim km':>11s} {'iter':>5s} {'wall s':>6s}")
     for r in rows:
         steps = f"{r['steps_kg']:9.1f}" if r["steps_kg"] is not None else f"{'fails':>9s}"
         saved = f"{r['steps_kg'] - r['dymos_kg']:9.1f}" if r["steps_kg"] is not None else f"{'-':>9s}"
-        print(f"{r['label']:40s} {r['dymos_kg']:9.1f} {steps} {saved} {r['cutoff_gamma_deg']:10.2f} "
-              f"{r['coast_s']:8.0f} {r['min_coast_altitude_km']:10.2f} {r['iterations']:5d}")
+        print(f"{r['label']:40s} {r['dymos_kg']:9.1f} {steps} {saved} {r['best_guess_steps_kg']:9.1f} "
+              f"{r['cutoff_gamma_deg']:10.2f} {r['coast_s']:8.0f} {r['min_coast_altitude_km']:10.2f} "
+              f"{r['sim_apogee_error_km']:5.2f}/{r['sim_perigee_error_km']:5.2f} {r['iterations']:5d} "
+              f"{r['wall_s']:6.1f}")
         if r["steps_error"]:
             print(f"    steps: {r['steps_error']}")
     inp = baseline_inputs()
@@ -108,7 +115,7 @@ def main(repeats: int = 3) -> dict:
         t0 = time.perf_counter()
         simulate_upper_stage_dymos(inp, keep_history=False)
         times.append(time.perf_counter() - t0)
-    print(f"one Dymos solve (baseline, grid {DEFAULT_GRID}): median {statistics.median(times):.1f} s "
+    print(f"one Dymos solve (baseline, grid {DEFAULT_GRID}, {rows[0]['solver']}, no re-integration): median {statistics.median(times):.1f} s "
           f"(min {min(times):.1f} s) over {repeats} runs")
     return {"rows": rows, "median_s": statistics.median(times), "min_s": min(times)}
 

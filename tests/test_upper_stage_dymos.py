@@ -17,6 +17,9 @@ from tsto_mdo.trajectory.upper_stage import simulate_upper_stage  # noqa: E402
 from test_upper_stage import THRUST, inputs  # noqa: E402  (the thesis staging state, Table 4.1)
 
 PROPELLANT = 6000.0
+# With IPOPT (pyOptSparse + cyipopt) a coarse solve takes 10-20 s; SciPy's SLSQP fallback
+# (dense) takes minutes, so without IPOPT the solve tests move to the slow suite.
+needs_solve = pytest.mark.slow if not usd.ipopt_available() else pytest.mark.usefixtures()
 
 
 @pytest.fixture(scope="module")
@@ -57,6 +60,7 @@ def test_ode_partials_match_finite_differences():
         assert d["abs error"].forward <= 1e-6 * max(d["magnitude"].fd, 1e-12), key
 
 
+@needs_solve
 def test_dymos_uses_no_more_propellant_than_the_steps(coarse, steps):
     """Optimal over a richer steering: never worse than the steps. The saving is real
     (the steps cut off climbing; the optimum coasts round a perigee on the 80 km floor)
@@ -71,6 +75,7 @@ def test_dymos_uses_no_more_propellant_than_the_steps(coarse, steps):
     assert used(coarse) > lossless
 
 
+@needs_solve
 def test_dymos_budget_identities(coarse):
     b = coarse.budget
     assert b.total == pytest.approx(b.flight_velocity + b.gravity_loss + b.steering_loss, rel=1e-3)
@@ -88,6 +93,7 @@ def test_dymos_budget_identities(coarse):
         math.sqrt(MU_EQ314 / (R_EARTH + 600e3)) - coarse.initial_state.velocity, abs=1e-3)
 
 
+@needs_solve
 def test_dymos_orbit_floor_and_history(coarse):
     assert coarse.apogee_altitude == pytest.approx(600e3, abs=1e3)
     assert coarse.perigee_altitude == pytest.approx(600e3, abs=1e3)
@@ -101,7 +107,10 @@ def test_dymos_orbit_floor_and_history(coarse):
     assert h.segments == ["burn 1", "coast", "burn 2"]
     assert h.time[0] == pytest.approx(170.0)
     assert h.altitude[0] == pytest.approx(80e3)
-    assert np.all(np.diff(h.time) >= 0)
+    # phases meet to the optimizer's tolerance on the time linkage
+    assert np.all(np.diff(h.time) >= -1e-3)
+    assert h.time[-1] - h.time[0] == pytest.approx(
+        coarse.burn1_duration + coarse.coast_duration + coarse.burn2_duration, abs=1e-2)
     assert np.all(h.alpha[h.segment == "coast"] == 0.0)
     assert np.all(np.abs(h.alpha) <= 0.5 * math.pi + 1e-9)
 

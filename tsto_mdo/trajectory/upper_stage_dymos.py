@@ -389,7 +389,8 @@ def fly_dymos(state: InPlaneState, m0: float, m_burnout: float, thrust: StageThr
         if verify:
             info.update(_verify(traj))
     info["wall_time_s"] = time.perf_counter() - wall0
-    return replace(out, info=info)
+    # an "rhs evaluation" here evaluates the ODE at every node of the three phases
+    return replace(out, info=info, rhs_evaluations=result.model_evals)
 
 
 STATES = ("r", "theta", "V", "gamma", "m", "gravity_loss", "steering_loss", "ideal_dv")
@@ -401,7 +402,8 @@ def _verify(traj) -> dict:
     (Dymos' simulate starts every phase from its collocated state, so the chaining is done
     here), and report the orbit reached and the final-state differences."""
     with contextlib.redirect_stdout(io.StringIO()):  # Dymos prints "Simulating trajectory"
-        sim = traj.simulate(reports=False)  # RK45, rtol = atol = 1e-9 (the Dymos defaults)
+        # RK45, rtol = atol = 1e-9 (the Dymos defaults); outputs at 10 times per segment
+        sim = traj.simulate(times_per_seg=10, reports=False)
     for prev, nxt in zip(PHASES[:-1], PHASES[1:]):
         for k in STATES:
             sim.set_val(f"traj.phases.{nxt}.integrator.states:{k}",
@@ -411,6 +413,7 @@ def _verify(traj) -> dict:
     ra, rp = apsides_scalar(end["r"], end["V"], end["gamma"])
     col = {k: float(traj.phases._get_subsystem("burn2").get_val(f"timeseries.{k}")[-1, 0]) for k in STATES}
     return {"simulated_apogee_altitude": ra - R_EARTH, "simulated_perigee_altitude": rp - R_EARTH,
+            "simulated_min_coast_altitude": float(np.min(sim.get_val("traj.coast.timeseries.h", units="m"))),
             "simulated_final_radius_error_m": end["r"] - col["r"],
             "simulated_final_speed_error_m_s": end["V"] - col["V"]}
 
