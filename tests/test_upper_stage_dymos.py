@@ -8,13 +8,13 @@ import pytest
 
 pytest.importorskip("dymos")
 
-from tsto_mdo.constants import R_EARTH  # noqa: E402
-from tsto_mdo.physics.orbits import MU_EQ314, InPlaneState  # noqa: E402
-from tsto_mdo.trajectory import upper_stage_dymos as usd  # noqa: E402
-from tsto_mdo.trajectory.losses import tsiolkovsky_delta_v  # noqa: E402
-from tsto_mdo.trajectory.upper_stage import simulate_upper_stage  # noqa: E402
+from test_upper_stage import THRUST, inputs  # the thesis staging state, Table 4.1
 
-from test_upper_stage import THRUST, inputs  # noqa: E402  (the thesis staging state, Table 4.1)
+from tsto_mdo.constants import R_EARTH
+from tsto_mdo.physics.orbits import MU_EQ314, InPlaneState
+from tsto_mdo.trajectory import upper_stage_dymos as usd
+from tsto_mdo.trajectory.losses import tsiolkovsky_delta_v
+from tsto_mdo.trajectory.upper_stage import simulate_upper_stage
 
 PROPELLANT = 6000.0
 # With IPOPT (pyOptSparse + cyipopt) a coarse solve takes 10-20 s; SciPy's SLSQP fallback

@@ -11,8 +11,13 @@ minimised (final mass maximised) over three linked phases:
 * burn 2: thrust on, alpha(t) free, ending on the target circular orbit
   (r = r_t, V = sqrt(mu / r_t), gamma = 0; mu = g0 R_E^2, the parameter of the same field).
 
-Phase durations are free (the coast may be long or short, burn 2 may shrink to a few
-seconds). The final mass is not bounded below by dry + payload: if the loaded propellant
+Phase durations are free: burn 2 may shrink to a few seconds; the coast is bounded by one
+period of the target orbit (apogee comes round within one period of any orbit below it).
+The floor is enforced at the collocation nodes; the re-integration check (``verify``)
+reports the lowest coast altitude between them. From the baseline staging states the
+optimum cuts burn 1 off slightly descending (about -2 deg) and coasts round a perigee on
+the floor to the apogee at the target (about 2/3 of an orbit): less gravity loss than the
+step profiles, which cut off climbing. The final mass is not bounded below by dry + payload: if the loaded propellant
 is too little, the solution burns virtual propellant (as ``fly_from_state`` does) and the
 deficit is a negative ``propellant_remaining`` with ``reached = False``.
 
@@ -38,6 +43,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import itertools
 import math
 import os
 import tempfile
@@ -49,13 +55,19 @@ import openmdao.api as om
 
 from ..constants import G0, R_EARTH
 from ..environment.gravity import gravity
-from ..physics.orbits import (MU_EQ314, InPlaneState, VelocityTriangle, apsides_scalar, staging_to_inertial,
-                              velocity_triangle, yaw_loss_estimate)
+from ..physics.orbits import (
+    MU_EQ314,
+    InPlaneState,
+    VelocityTriangle,
+    apsides_scalar,
+    staging_to_inertial,
+    velocity_triangle,
+    yaw_loss_estimate,
+)
 from .history import History
 from .losses import DeltaVBudget, gravity_loss_rate, steering_loss_rate, tsiolkovsky_delta_v
 from .states import StageThrust
-from .upper_stage import (MASS_FLOOR_FRACTION, ORBIT_TOLERANCE, UpperStageInputs, UpperStageResult,
-                          fly_from_state)
+from .upper_stage import MASS_FLOOR_FRACTION, ORBIT_TOLERANCE, UpperStageInputs, UpperStageResult, fly_from_state
 
 PHASES = ("burn1", "coast", "burn2")
 LABELS = {"burn1": "burn 1", "coast": "coast", "burn2": "burn 2"}
@@ -170,8 +182,8 @@ def ipopt_available() -> bool:
     """True if OpenMDAO can drive IPOPT (pyOptSparse built with IPOPT)."""
     try:
         from pyoptsparse import OPT
-        OPT("IPOPT")
-    except Exception:  # not installed, or built without IPOPT
+        OPT("IPOPT")  # re-raises the ImportError of cyipopt when that is missing
+    except ImportError:
         return False
     return True
 
@@ -404,7 +416,7 @@ def _verify(traj) -> dict:
     with contextlib.redirect_stdout(io.StringIO()):  # Dymos prints "Simulating trajectory"
         # RK45, rtol = atol = 1e-9 (the Dymos defaults); outputs at 10 times per segment
         sim = traj.simulate(times_per_seg=10, reports=False)
-    for prev, nxt in zip(PHASES[:-1], PHASES[1:]):
+    for prev, nxt in itertools.pairwise(PHASES):
         for k in STATES:
             sim.set_val(f"traj.phases.{nxt}.integrator.states:{k}",
                         sim.get_val(f"traj.phases.{prev}.integrator.states_out:{k}")[-1])
