@@ -9,6 +9,14 @@ propellant used by the Dymos least-propellant solution and by the case's steerin
 ``dymos_reference_table()`` returns the rows (label, propellant_used_kg) of the Dymos
 solutions, for comparing another guidance mode with it.
 Run: python benchmarks/bench_upper_stage_dymos.py [repeats].
+
+Measured 2026-12-16 (IPOPT via pyOptSparse, grid (16, 10, 4), 2 shared cores under load),
+propellant used [kg] Dymos / steps (case profile) / best of the 12 guess profiles:
+baseline 5950.5 / 5975.6 / 5975.6; 70 deg 5900.9 / fails / 5917.1; 75 deg 5928.1 / fails /
+5976.0; 85 deg 5984.7 / 6047.6 / 6047.6; -150 m/s 5972.1 / fails / 6016.6; +150 m/s
+5929.8 / 5981.3 / 5981.3. Every optimum cuts off at about -2.2 deg and coasts round a
+perigee on the 80 km floor; re-integrated orbit within 0.22 km (apogee), 0.03 km (perigee).
+One solve: 10-12 s warm (coloring cached), 45-90 s with the first coloring and the check.
 """
 from __future__ import annotations
 

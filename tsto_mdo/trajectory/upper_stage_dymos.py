@@ -8,8 +8,11 @@ minimised (final mass maximised) over three linked phases:
 
 * burn 1: thrust on, alpha(t) free;
 * coast: thrust off, altitude >= the coast floor at every node (path constraint);
-* burn 2: thrust on, alpha(t) free, ending on the target circular orbit
-  (r = r_t, V = sqrt(mu / r_t), gamma = 0; mu = g0 R_E^2, the parameter of the same field).
+* burn 2: thrust on, alpha(t) free but linear in time (two parameters), ending on the
+  target circular orbit (r = r_t, V = sqrt(mu / r_t), gamma = 0; mu = g0 R_E^2, the
+  parameter of the same field). The optimal burn 2 lasts seconds, so alpha at every node
+  (as in burn 1) would give IPOPT directions of almost no effect: it then wandered without
+  converging (2300 m/s, 60 deg, 120 km), while the linear law converges to the same mass.
 
 Phase durations are free: burn 2 may shrink to a few seconds; the coast is bounded by one
 period of the target orbit (apogee comes round within one period of any orbit below it).
@@ -78,6 +81,7 @@ LABELS = {"burn1": "burn 1", "coast": "coast", "burn2": "burn 2"}
 DEFAULT_GRID = (16, 10, 4)
 COARSE_GRID = (8, 8, 3)
 ORDER = 3
+BURN2_ALPHA_ORDER = 1  # burn-2 alpha: polynomial in time of this order (see module docstring)
 ALPHA_LIMIT = 0.5 * math.pi  # |alpha| <= 90 deg, as the step profiles
 IPOPT_TOL = 1e-6  # IPOPT tol, constraint and complementarity tolerances (scaled problem)
 SLSQP_TOL = 1e-8  # SLSQP ftol on the scaled objective
@@ -240,9 +244,12 @@ def _build(grid, r_t, v_t, floor_altitude, m_floor, optimizer):
                          units="m/s", fix_initial=first, ref=1e3, defect_ref=1e2)
         ph.add_parameter("thrust", units="N", opt=False, static_target=True)
         ph.add_parameter("mass_flow", units="kg/s", opt=False, static_target=True)
-        if powered:
+        if name == "burn1":
             ph.add_control("alpha", units="rad", opt=True, lower=-ALPHA_LIMIT, upper=ALPHA_LIMIT,
                            continuity=True, rate_continuity=True, ref=1.0)
+        elif powered:
+            ph.add_control("alpha", units="rad", opt=True, lower=-ALPHA_LIMIT, upper=ALPHA_LIMIT,
+                           control_type="polynomial", order=BURN2_ALPHA_ORDER, ref=1.0)
         else:
             ph.add_path_constraint("h", lower=floor_altitude, ref=1e5, units="m")
         ph.add_timeseries_output("h", units="m")
