@@ -19,7 +19,7 @@ from tsto_mdo.trajectory.upper_stage import simulate_upper_stage
 PROPELLANT = 6000.0
 # With IPOPT (pyOptSparse + cyipopt) a coarse solve takes 10-20 s; SciPy's SLSQP fallback
 # (dense) takes minutes, so without IPOPT the solve tests move to the slow suite.
-needs_solve = pytest.mark.slow if not usd.ipopt_available() else pytest.mark.usefixtures()
+needs_solve = pytest.mark.slow if not usd.ipopt_available() else (lambda test: test)
 
 
 @pytest.fixture(scope="module")
