@@ -98,6 +98,10 @@ def test_dymos_orbit_floor_and_history(coarse):
     assert coarse.apogee_altitude == pytest.approx(600e3, abs=1e3)
     assert coarse.perigee_altitude == pytest.approx(600e3, abs=1e3)
     assert coarse.min_altitude >= 80e3 - 1.0
+    # the optimum's structure: cut-off slightly descending, perigee on the floor (it binds)
+    assert coarse.min_altitude == pytest.approx(80e3, abs=100.0)
+    assert math.radians(-5.0) < coarse.cutoff_flight_path_angle < 0.0
+    assert coarse.info["simulated_min_coast_altitude"] > 80e3 - 1e3
     # the steering re-integrated from staging (Dymos simulate, chained) reaches nearly the same
     # orbit: the transcription error of the coarse grid is 3.5 km in apogee, 0.5 km in perigee
     assert coarse.info["simulated_apogee_altitude"] == pytest.approx(600e3, abs=5e3)
