@@ -16,7 +16,7 @@ baseline 5950.5 / 5975.6 / 5975.6; 70 deg 5900.9 / fails / 5917.1; 75 deg 5928.1
 5976.0; 85 deg 5984.7 / 6047.6 / 6047.6; -150 m/s 5972.1 / fails / 6016.6; +150 m/s
 5929.8 / 5981.3 / 5981.3. Every optimum cuts off at about -2.2 deg and coasts round a
 perigee on the 80 km floor; re-integrated orbit within 0.22 km (apogee), 0.03 km (perigee).
-One solve: 10-12 s warm (coloring cached), 45-90 s with the first coloring and the check.
+One solve: 7-8 s warm (coloring cached), 13 s the first (coloring, re-integration check).
 """
 from __future__ import annotations
 
