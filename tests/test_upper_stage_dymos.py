@@ -14,6 +14,7 @@ from tsto_mdo.constants import R_EARTH
 from tsto_mdo.physics.orbits import MU_EQ314, InPlaneState
 from tsto_mdo.trajectory import upper_stage_dymos as usd
 from tsto_mdo.trajectory.losses import tsiolkovsky_delta_v
+from tsto_mdo.trajectory.states import StagingState
 from tsto_mdo.trajectory.upper_stage import simulate_upper_stage
 
 PROPELLANT = 6000.0
@@ -123,6 +124,15 @@ def test_no_convergence_raises_analysis_error(monkeypatch):
     monkeypatch.setattr(usd, "MAX_ITER", 2)
     with pytest.raises(om.AnalysisError, match="did not converge"):
         usd.simulate_upper_stage_dymos(inputs(), keep_history=False, grid=(4, 8, 2))
+
+
+def test_no_flyable_guess_raises_analysis_error():
+    """Thrust/weight 0.47 at 88 deg and 1500 m/s: no step profile of the guess grid
+    flies to orbit (each hits the ground or falls below the coast floor), and the error
+    says so with the last reason."""
+    st = StagingState(170.0, 80e3, 1500.0, math.radians(88.0), 25e3)
+    with pytest.raises(om.AnalysisError, match=r"no initial guess: none of the 12 .*\(the last: upper stage .*\)"):
+        usd.simulate_upper_stage_dymos(inputs(propellant=8000.0, staging=st), keep_history=False)
 
 
 def test_below_ground_raises_analysis_error():

@@ -268,18 +268,19 @@ def _build(grid, r_t, v_t, floor_altitude, m_floor, optimizer):
 
 
 def _guess_flight(state, m0, m_burnout, thrust, orbit_altitude, floor):
-    """Cheapest flyable step profile of GUESS_STEPS (history kept), or None."""
-    best = None
+    """(cheapest flyable step profile of GUESS_STEPS with history or None, last failure)."""
+    best, why = None, ""
     for a, d in GUESS_STEPS:
         try:
             res = fly_from_state(state, m0, m_burnout, thrust, orbit_altitude,
                                  (math.radians(a), math.radians(10.0)), (d, 1e4), floor,
                                  keep_history=True)
-        except om.AnalysisError:
+        except om.AnalysisError as exc:
+            why = str(exc)
             continue
         if best is None or res.propellant_remaining > best.propellant_remaining:
             best = res
-    return best
+    return best, why
 
 
 def _set_guess(prob, traj, guess: UpperStageResult, thrust: StageThrust):
@@ -380,10 +381,11 @@ def fly_dymos(state: InPlaneState, m0: float, m_burnout: float, thrust: StageThr
     r_t = R_EARTH + orbit_altitude
     v_t = math.sqrt(MU_EQ314 / r_t)
     if guess is None:
-        guess = _guess_flight(state, m0, m_burnout, thrust, orbit_altitude, coast_floor_altitude)
+        guess, why = _guess_flight(state, m0, m_burnout, thrust, orbit_altitude, coast_floor_altitude)
         if guess is None:
-            raise om.AnalysisError("upper stage (dymos): no initial guess: none of the step profiles "
-                                   f"{GUESS_STEPS} (alpha deg, s) can be flown from this staging state")
+            raise om.AnalysisError(f"upper stage (dymos): no initial guess: none of the {len(GUESS_STEPS)} step "
+                                   "profiles of GUESS_STEPS can be flown from this staging state "
+                                   f"(the last: {why})")
     elif guess.history is None or guess.initial_state != state or guess.history.mass[0] != m0:
         raise ValueError("guess: a fly_from_state result from this state and m0 with keep_history=True is needed")
     with _scratch_workdir():
