@@ -57,8 +57,9 @@ def reference_states() -> list[tuple[str, UpperStageInputs]]:
     """(label, inputs): the baseline staging state and the issue-11 variations of it."""
     base = baseline_inputs()
     st = base.staging
-    rows = [(f"baseline ({st.velocity:.0f} m/s, {math.degrees(st.flight_path_angle):.1f} deg, "
-             f"{st.altitude / 1e3:.1f} km)", base)]
+    label = (f"baseline ({st.velocity:.0f} m/s, {math.degrees(st.flight_path_angle):.1f} deg, "
+             f"{st.altitude / 1e3:.1f} km)")
+    rows = [(label, base)]
     for deg in (70.0, 75.0, 85.0):
         rows.append((f"staging angle {deg:.0f} deg",
                      replace(base, staging=replace(st, flight_path_angle=math.radians(deg)))))
