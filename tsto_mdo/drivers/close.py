@@ -87,6 +87,10 @@ def closure_config(config: CaseConfig, *, free_ascent: bool = False) -> CaseConf
     # step that crosses a segment change points the line search the wrong way (measured: the
     # guided baseline closes in 6 SLSQP iterations with central, wanders 40 with forward)
     raw_opt["fd_form"] = "central"
+    # the PMF moves by ~1e-3 over the closure's range: scaled by 1e-3, the optimizer's
+    # tolerance (1e-4) resolves it to ~1e-7 instead of stopping within 1e-4 of the optimum
+    # (measured: boostback 2 % stopped 4.7 km short of the runway, 16 kg of propellant spare)
+    raw_opt["objective_ref"] = 1e-3
     return with_overrides(config, {"optimize": raw_opt})
 
 
