@@ -95,8 +95,11 @@ def closure_config(config: CaseConfig, *, free_ascent: bool = False) -> CaseConf
 
 
 def binding_requirement(summary: dict) -> tuple[str, float]:
-    """(name, margin) of the constraint with the smallest margin in a run summary."""
-    rows = summary.get("constraints") or []
+    """(name, margin) of the constraint with the smallest margin in a run summary. The
+    coast-floor margin of a self-steering upper stage only counts when it fails: its inner
+    solve holds the coast on the floor (margin 0) whenever the floor binds."""
+    rows = [r for r in summary.get("constraints") or []
+            if "coast-floor" not in r["name"] or not r["passed"]]
     if not rows:
         return "none (the analysis failed)", float("-inf")
     row = min(rows, key=lambda r: r["margin"] / max(abs(r["limit"]), 1.0) if r["limit"] else r["margin"])

@@ -116,6 +116,7 @@ OUTPUTS: dict[str, tuple[str, str | None]] = {
     "upper_stage.orbit.perigee_altitude_km": ("upper_stage:perigee_altitude", "km", "upper_stage"),
     "upper_stage.orbit.inclination_deg": ("upper_stage:inclination", "deg", "upper_stage"),
     "upper_stage.orbit.reached": ("upper_stage:reached", None, "upper_stage"),
+    "upper_stage.coast_floor_margin_km": ("upper_stage:coast_floor_margin", "km", "upper_stage"),
     "staging.time_s": ("first_stage:staging_time", "s", "first_stage"),
     "staging.altitude_km": ("first_stage:staging_altitude", "km", "first_stage"),
     "staging.velocity_m_s": ("first_stage:staging_velocity", "m/s", "first_stage"),

@@ -35,7 +35,72 @@ STUDIES = {
     "dry_mass_uncertainty": ("Dry-mass uncertainty (4.4.1)", (), ("first_stage", "upper_stage")),
     "subsonic_drag_uncertainty": ("Subsonic drag uncertainty (4.4.2)", (), ("first_stage",)),
     "supersonic_drag_uncertainty": ("Supersonic drag uncertainty (4.4.3)", (), ("first_stage",)),
+    "guided_planform_cases": ("Self-steering upper stage on the planform cases the step profile cannot fly",
+                              (), ("upper_stage",)),
+    "closed_case_studies": ("Case studies closed (tsto close per case)", (), ("first_stage", "upper_stage")),
+    "closed_planform": ("Closed planform map: wing span x leading-edge sweep", (), ()),
+    "closed_load_limit": ("What a load-limited return costs, closed", (), ()),
 }
+# The thesis's hand-closed upper-stage propellant fractions [%] of the closed case studies:
+# printed where the thesis prints one, else from its printed stage masses (boostback 2 %)
+CLOSED_THESIS = (("baseline", "Table 4.1", ("baseline",)),
+                 ("alternative wing", "Table 5.1", ("case_alternative_wing",)),
+                 ("parallel fuselage", "Table 5.2", ("case_parallel_fuselage",)),
+                 ("reverse take-off", "reverse take-off table (5.3)", ("case_reverse_takeoff",)),
+                 ("boostback 2%", "Table 5.4", ("case_boostback", 0)),
+                 ("boostback 4%", "Table 5.4", ("case_boostback", 1)))
+
+
+def thesis_closed_pmf(thesis: dict, path: tuple) -> tuple[float, str]:
+    """(PMF [%], how it was obtained) of a thesis case from its upper-stage table."""
+    node = thesis[path[0]]
+    if len(path) > 1:
+        node = node[path[1]]
+    us = node["upper_stage"]
+    if "propellant_mass_fraction_pct" in us:
+        return float(us["propellant_mass_fraction_pct"]), "printed"
+    pmf = 100.0 * us["propellant_mass_kg"] / (us["propellant_mass_kg"] + us["dry_mass_kg"] + us["payload_mass_kg"])
+    return pmf, "from its printed masses"
+
+
+def closed_pmf_table(res: DoeResult, thesis: dict) -> str:
+    """The thesis's hand-closed PMF beside ours, closed by the optimizer."""
+    rows = {r["label"]: r for r in res.rows()}
+    lines = ["| case | thesis | PMF thesis [%] | PMF ours, closed [%] | ours - thesis [points] | status | "
+             "binding requirement |", "| :--- | :--- | ---: | ---: | ---: | :--- | :--- |"]
+    for label, table, path in CLOSED_THESIS:
+        t, how = thesis_closed_pmf(thesis, path)
+        r = rows.get(label, {})
+        ours = 100.0 * r.get("closure.propellant_mass_fraction", math.nan)
+        diff = f"{ours - t:+.2f}" if math.isfinite(ours) else "n/a"
+        note = "" if how == "printed" else f" ({how})"
+        lines.append(f"| {label} | {table}{note} | {t:.2f} | {ours:.2f} | {diff} | {r.get('closure.status', 'n/a')} | "
+                     f"{r.get('closure.binding_requirement', '')} |")
+    return "\n".join(lines)
+
+
+def closure_table(res: DoeResult) -> str:
+    """Per point of a closed sweep: status, PMF, the optimum's variables and its cost."""
+    rows = res.rows()
+    dv_cols = [k for k in dict.fromkeys(k for r in rows for k in r)
+               if k.startswith("closure.") and k.split(".", 1)[1] in {
+                   "staging_flight_path_angle_deg", "first_stage.propellant_mass_kg", "upper_stage.propellant_mass_kg"}]
+    head = ["case", "status", "PMF [%]", *[c.split(".", 1)[1] for c in dv_cols], "iterations", "evaluations",
+            "peak heat flux [kW/m2]", "max load factor", "binding requirement"]
+    lines = ["| " + " | ".join(head) + " |", "| :--- | :--- |" + " ---: |" * (len(head) - 3) + " :--- |"]
+    for r in rows:
+        fmt = lambda v: "n/a" if not isinstance(v, (int, float)) or not math.isfinite(v) else f"{v:.5g}"  # noqa: E731
+        vals = [r["label"], r.get("closure.status", r["status"]),
+                fmt(100.0 * r.get("closure.propellant_mass_fraction", math.nan)),
+                *[fmt(r.get(c, math.nan)) for c in dv_cols], fmt(r.get("closure.iterations", math.nan)),
+                fmt(r.get("closure.evaluations", math.nan)), fmt(r.get("return.peak_heat_flux_kW_m2", math.nan)),
+                fmt(r.get("return.max_load_factor", math.nan)), str(r.get("closure.binding_requirement", ""))]
+        lines.append("| " + " | ".join(vals) + " |")
+    best = [r for r in rows if r.get("closure.status") == "closed"]
+    if best:
+        b = min(best, key=lambda r: r["closure.propellant_mass_fraction"])
+        lines += ["", f"Best closed point: {b['label']} (PMF {100 * b['closure.propellant_mass_fraction']:.3f} %)."]
+    return "\n".join(lines)
 FS_TERMS = ("flight_velocity", "gravity_loss", "aerodynamic_loss", "pressure_loss", "steering_loss", "total")
 US_TERMS = ("flight_velocity", "gravity_loss", "steering_loss", "total")
 
@@ -248,6 +313,11 @@ def write_report(results: dict, tables: dict, figures: dict, path: Path) -> Path
         for name in table_names:
             if name in tables:
                 lines += [f"### {name}", "", markdown_table(tables[name]), ""]
+        if stem == "closed_case_studies":
+            lines += ["### Closed PMF beside the thesis's hand-closed designs", "",
+                      closed_pmf_table(res, load_thesis()), ""]
+        if any("closure.status" in r for r in res.rows()):
+            lines += ["Closures (`tsto close` per point):", "", closure_table(res), ""]
         lines += ["Our results (every case of the study):", "", _our_table(res), ""]
         for fig in figures.get(stem, []):
             rel = Path(fig).resolve().relative_to(path.parent.resolve()) if Path(fig).resolve().is_relative_to(
@@ -274,6 +344,11 @@ def reproduce(studies_dir="cases/studies", report_path="reports/reproduction.md"
         fig_dir.mkdir(parents=True, exist_ok=True)
         for stem, res in results.items():
             figs[stem] = study_figures(stem, res, fig_dir)
+            if stem == "closed_planform":  # the map of closed PMF, the closed region hatched
+                from ..reporting.doe_plots import plot_contours
+                rows, factors = res.rows(), list(res.plan[0].factors)
+                figs[stem] += plot_contours(rows, factors[0], factors[1], ["closure.propellant_mass_fraction"],
+                                            fig_dir)
     write_report(results, tables, figs, report_path)
     signs = [r.sign_agrees for rows in tables.values() for r in rows if r.sign_agrees is not None]
     summary = (f"{len(results)} studies, {sum(len(r.plan) for r in results.values())} cases; "
