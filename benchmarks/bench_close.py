@@ -1,6 +1,6 @@
 """Closing designs (issue 12): `tsto close` on the baseline (wall time, iterations, model
 evaluations, closed PMF), then a 16-point closed planform sweep (4 spans x 4 LE sweeps,
-`[doe] each_case = "close"`) serial against `--procs N`, in closed points per minute.
+`[doe] each_case = "close_guided"`) serial against `--procs N`, in closed points per minute.
 
     python benchmarks/bench_close.py [--procs N] [--skip-sweep] [--free-ascent]
 """
@@ -22,7 +22,7 @@ SWEEP = f"""extends = "{(ROOT / 'cases' / 'baseline.toml').as_posix()}"
 name = "bench_closed_planform"
 [doe]
 generator = "full_factorial"
-each_case = "close"
+each_case = "close_guided"
 [[doe.factors]]
 name = "first_stage.wing.panels[0].span_m"
 levels = 4
@@ -41,12 +41,15 @@ def main() -> None:
     parser.add_argument("--procs", type=int, default=2)
     parser.add_argument("--skip-sweep", action="store_true")
     parser.add_argument("--free-ascent", action="store_true", help="free the ascent law too")
+    parser.add_argument("--guidance", default="optimal", help="upper-stage guidance of the closure "
+                        "(the sweep always closes guided)")
     parser.add_argument("--case", default=str(ROOT / "cases" / "baseline.toml"))
     args = parser.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="bench_close_"))
     try:
         t0 = time.perf_counter()
-        res = close(load_case(args.case), tmp / "baseline", verbose=False, free_ascent=args.free_ascent)
+        res = close(load_case(args.case), tmp / "baseline", verbose=False, free_ascent=args.free_ascent,
+                    guidance=args.guidance)
         wall = time.perf_counter() - t0
         opt = res.optimization
         print(f"tsto close {Path(args.case).name}: {res.status}, PMF {res.propellant_mass_fraction:.5f}, "
