@@ -41,6 +41,8 @@ CONTEXT = {
     "trajectory.air_launch.": {"trajectory.air_launch.enabled": True},
     # the heat-flux tracking phase: at 90 kW/m2 the baseline's re-entry never reaches it
     "trajectory.reentry.heat_flux_gain_per_s": {"trajectory.reentry.reference_heat_flux_kW_m2": 300.0},
+    # a self-steering upper stage flies no alpha steps (the baseline's two are refused with it)
+    "upper_stage.guidance": {"upper_stage.steering": []},
     # the mission-level solver exists only when the model is closed by one
     "model.max_iterations": {"model.size_to_orbit": True},
     "model.rtol": {"model.size_to_orbit": True},
@@ -184,7 +186,7 @@ def test_every_case_key_changes_the_model():
             continue
         context = next((ctx for prefix, ctx in CONTEXT.items()
                         if path.startswith(prefix) and path not in ctx), {})
-        key = tuple(sorted(context.items()))
+        key = repr(sorted(context.items()))
         if key not in reference:
             reference[key] = _figures(with_overrides(base_config, context))
         try:

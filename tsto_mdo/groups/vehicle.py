@@ -52,20 +52,25 @@ class Vehicle(om.Group):
         self.add_subsystem("planform", PlanformComp(n_panels=len(c.first_stage.wing.panels)), promotes=["*"])
         self.add_subsystem("geometry", GeometryComp(config=c), promotes=["*"])
         self.add_subsystem("upper_stage_mass", UpperStageMass(config=c), promotes=["*"])
-        loop = self.add_subsystem("mass_loop", om.Group(), promotes=["*"])
+        loop = self.add_subsystem("mass_loop", MassLoop(), promotes=["*"])
         loop.add_subsystem("first_stage_mass", FirstStageMass(config=c), promotes=["*"])
         # first guess of the loop: dry mass ~ 20 % of propellant (Table 4.1: 6998 / 30000 kg)
         guess = 1.2 * c.first_stage.propellant_mass_kg + 1.1 * c.upper_stage.propellant_mass_kg \
             + c.mission.payload_mass_kg
         loop.add_subsystem("takeoff_mass", TakeoffMass(initial_guess=guess), promotes=["*"])
         s = c.solver
+        # solver.rtol is relative to the take-off mass, not to the first residual: every solve
+        # starts from the same guess (MassLoop), so a tolerance relative to its distance from
+        # the solution would stop at ~1e-8 of W_TO instead of the case's 1e-10 (the solvers see
+        # residuals scaled by the outputs' ref, 1e4 kg for the take-off mass)
+        tol = {"rtol": 1e-15, "atol": s.rtol * guess / 1e4}
         if s.type == "newton":
             loop.nonlinear_solver = om.NewtonSolver(solve_subsystems=False, maxiter=s.max_iterations,
-                                                    rtol=s.rtol, atol=1e-10, iprint=-1, err_on_non_converge=True)
+                                                    iprint=-1, err_on_non_converge=True, **tol)
             loop.linear_solver = om.DirectSolver()
         else:
-            loop.nonlinear_solver = om.NonlinearBlockGS(maxiter=s.max_iterations, rtol=s.rtol, atol=1e-10,
-                                                        iprint=-1, err_on_non_converge=True)
+            loop.nonlinear_solver = om.NonlinearBlockGS(maxiter=s.max_iterations, iprint=-1,
+                                                        err_on_non_converge=True, **tol)
             # derivatives through the cycle need a converged linear solve, not one pass
             loop.linear_solver = om.DirectSolver()
         self._set_defaults(c)
@@ -73,6 +78,25 @@ class Vehicle(om.Group):
     def _set_defaults(self, c: CaseConfig):
         for name, value, units in vehicle_input_defaults(c):
             self.set_input_defaults(name, value, units=units)
+
+
+class MassLoop(om.Group):
+    """The take-off-mass cycle (Fig. 2.6), solved from the same start on every run.
+
+    ``guess_nonlinear`` restarts the solver from a guess made of the current inputs, not
+    from the previous run's converged state: the loop is then a pure function of its inputs,
+    so a design re-run (an optimum written to ``optimum.toml``, a DOE point on another rank)
+    reproduces its result to the bit. Started from the previous state instead, the ~1e-12
+    differences of the converged dry mass reach the event-driven trajectories as ~1 m of
+    landing downrange and ~1 g of upper-stage propellant between two runs of one design,
+    the size of the optimizer's feasibility margin.
+    """
+
+    def guess_nonlinear(self, inputs, outputs, residuals):
+        # dry mass ~ 20 % of the propellant (Table 4.1: 6998 / 30000 kg)
+        # (the inputs by the take-off component's own names: the mass component shares them)
+        outputs["first_stage:total_mass"] = (1.2 * inputs["takeoff_mass.first_stage:propellant_mass"]
+                                             + inputs["takeoff_mass.upper_stage:total_mass"])
 
 
 def vehicle_input_defaults(c: CaseConfig) -> list[tuple[str, object, str | None]]:
