@@ -42,8 +42,11 @@ def test_the_limit_holds_on_the_history(flights, n_max):
 
 
 def test_no_limit_is_the_thesis_guidance(flights):
-    assert flights[0.0].ret["max_load_factor"] == pytest.approx(26.9, abs=0.1)  # README figure
-    assert flights[0.0].ret["peak_heat_flux_kW_m2"] == pytest.approx(739.4, abs=0.5)
+    """No limit: the thesis's pull-out at 40 deg, far above any structural limit. The peak
+    load factor is the largest recorded sample of a sharp pull-out (26.7-26.9 g measured on
+    two installs), so it is held to 2 %; the heat-flux peak is a located event."""
+    assert flights[0.0].ret["max_load_factor"] == pytest.approx(26.9, rel=0.02)
+    assert flights[0.0].ret["peak_heat_flux_kW_m2"] == pytest.approx(739.4, rel=1e-3)
 
 
 def test_a_lower_limit_costs_heat_and_altitude_smoothly(flights):

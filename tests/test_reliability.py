@@ -406,14 +406,18 @@ def test_outdir_error_types():
 
 
 def test_diverging_mass_loop_names_the_growing_mass(tmp_path):
-    """A 0.3 m fuselage (allowed) cannot carry 30 t of propellant: the loop diverges and the
-    reason names the fuselage row, not only the solver's iteration count."""
+    """A 0.3 m fuselage (allowed) cannot carry 30 t of propellant: the loop runs away (after
+    50 iterations it is past 1e8 kg, with a gain per iteration near 1: diverging, or
+    creeping towards an absurd fixed point) and the reason names the fuselage row, not only
+    the solver's iteration count."""
     from tsto_mdo.drivers.run_case import run_vehicle
     res = run_vehicle(_case(tmp_path, "thin", "[first_stage.fuselage]\ndiameter_m = 0.3\n"), tmp_path / "o")
     assert res.error and "failed to converge" in res.error
-    assert "the mass loop diverges" in res.error and "'fuselage' mass" in res.error
-    gain = float(res.error.split("gain ")[1].split()[0])
-    assert gain > 1.0  # each iteration adds more mass than the last: no fixed point
+    assert ("the mass loop diverges" in res.error or "the mass loop converges slowly: each" in res.error)
+    assert "'fuselage' mass" in res.error and "1315 diameters of 0.3 m" in res.error
+    assert res.summary["first_stage"]["total_mass_kg"] > 1e7
+    added = float(res.error.split("adds ")[1].split("%")[0])
+    assert added > 1.0  # each iteration still adds over 1 % of a take-off mass of > 1e7 kg
     assert json.loads((tmp_path / "o" / "summary.json").read_text())["error"] == res.error
     # a fuselage that closes (0.8 m) reports no error
     assert run_vehicle(_case(tmp_path, "ok", "[first_stage.fuselage]\ndiameter_m = 0.8\n")).error is None

@@ -92,7 +92,11 @@ class MassLoop(om.Group):
     the size of the optimizer's feasibility margin.
     """
 
+    restart_from_guess = True  # False: continue from the current state (divergence diagnosis)
+
     def guess_nonlinear(self, inputs, outputs, residuals):
+        if not self.restart_from_guess:
+            return
         # dry mass ~ 20 % of the propellant (Table 4.1: 6998 / 30000 kg)
         # (the inputs by the take-off component's own names: the mass component shares them)
         outputs["first_stage:total_mass"] = (1.2 * inputs["takeoff_mass.first_stage:propellant_mass"]
@@ -180,6 +184,7 @@ def mass_loop_divergence(prob: om.Problem, path: str = "", iterations: int = 3) 
     solver = loop.nonlinear_solver
     saved = (solver.options["maxiter"], solver.options["err_on_non_converge"])
     solver.options["maxiter"], solver.options["err_on_non_converge"] = 1, False
+    loop.restart_from_guess = False  # iterate on from the failed state
     snaps = [{k: get(k) for k in rows + ["first_stage:total_mass"]}]
     try:
         for _ in range(iterations):
@@ -187,6 +192,7 @@ def mass_loop_divergence(prob: om.Problem, path: str = "", iterations: int = 3) 
             snaps.append({k: get(k) for k in snaps[0]})
     finally:
         solver.options["maxiter"], solver.options["err_on_non_converge"] = saved
+        loop.restart_from_guess = True
     w = [s["first_stage:total_mass"] for s in snaps]
     steps = np.diff(w)
     if not np.all(np.isfinite(w)) or abs(steps[-1]) <= 1e-9 * abs(w[-1]):
