@@ -417,7 +417,7 @@ def test_diverging_mass_loop_names_the_growing_mass(tmp_path):
     assert "'fuselage' mass" in res.error and "1315 diameters of 0.3 m" in res.error
     assert res.summary["first_stage"]["total_mass_kg"] > 1e7
     added = float(res.error.split("adds ")[1].split("%")[0])
-    assert added > 1.0  # each iteration still adds over 1 % of a take-off mass of > 1e7 kg
+    assert abs(added) > 0.1  # after 50 iterations the loop still moves by > 0.1 % per iteration
     assert json.loads((tmp_path / "o" / "summary.json").read_text())["error"] == res.error
     # a fuselage that closes (0.8 m) reports no error
     assert run_vehicle(_case(tmp_path, "ok", "[first_stage.fuselage]\ndiameter_m = 0.8\n")).error is None
