@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import signal
 import sqlite3
 import subprocess
@@ -14,19 +13,11 @@ from pathlib import Path
 
 import pytest
 
+from mpi_available import mpi_missing
+
 ROOT = Path(__file__).resolve().parents[1]
 BASELINE = ROOT / "cases" / "baseline.toml"
 SURVIVAL_LIMIT_S = 10.0  # "no rank survives more than a few seconds"
-
-
-def _mpi_missing() -> str | None:
-    if shutil.which("mpirun") is None:
-        return "OpenMPI not installed (`apt-get install openmpi-bin libopenmpi-dev`; `make test` does it)"
-    try:
-        import mpi4py  # noqa: F401
-    except ImportError:
-        return "mpi4py not installed (`pip install 'tsto-mdo[mpi]'`; `make test` does it)"
-    return None
 
 
 def _running(pid: int) -> bool:
@@ -47,7 +38,7 @@ def _mpirun_children(parent: int) -> list[int]:
     return out
 
 
-@pytest.mark.skipif(_mpi_missing() is not None, reason=str(_mpi_missing()))
+@pytest.mark.skipif(mpi_missing() is not None, reason=str(mpi_missing()))
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc to find the ranks")
 def test_killed_parent_of_a_two_rank_sweep_leaves_no_rank(tmp_path):
     case = tmp_path / "sweep.toml"
