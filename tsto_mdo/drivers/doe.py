@@ -645,9 +645,9 @@ def run_cases(config: CaseConfig, planned: list[PlannedCase], records: Path, att
         if on_setup_failure:
             on_setup_failure(r)
     if config.doe.each_case != "evaluate":  # one optimisation per point, not a DOEDriver
-        from .doe_close import run_closed_cases
+        from .doe_close import closure_guidance, run_closed_cases
         run_closed_cases([r for r in resolved if not r.error], records, attempt, rank=rank, on_case=on_case,
-                         comm=comm, guidance="optimal" if config.doe.each_case == "close_guided" else None)
+                         comm=comm, guidance=closure_guidance(config.doe))
         return failed_setup
     for g, (skey, cases) in enumerate(_group([r for r in resolved if not r.error]).items()):
         stem = f"{attempt}-g{g:03d}-{skey}-r{rank}"

@@ -79,31 +79,33 @@ def run_closed_cases(resolved: list, records: Path, attempt: str, *, rank: int =
             on_case(bool(rec["success"]))
 
 
+def closure_guidance(doe) -> str | None:
+    """The upper-stage guidance a closed sweep's points are closed with (None: the case's own)."""
+    return "optimal" if doe.each_case == "close_guided" else None
+
+
+def _closed_records(records: Path, pattern: str):
+    """The point records of the JSON-lines files matching ``pattern``, in file order."""
+    for path in sorted(records.glob(pattern)):
+        for line in path.read_text().splitlines():
+            try:
+                yield json.loads(line)
+            except json.JSONDecodeError:  # a line cut short by a kill: the point re-runs
+                continue
+
+
 def read_closed_records(records: Path) -> dict:
     """case id -> record dict of every closed point in ``records`` (first record wins)."""
     out: dict[str, dict] = {}
-    for path in sorted(records.glob("*-closed-r*.jsonl")):
-        for line in path.read_text().splitlines():
-            try:
-                rec = json.loads(line)
-            except json.JSONDecodeError:  # a line cut short by a kill: the point re-runs
-                continue
-            out.setdefault(rec["case_id"], rec)
+    for rec in _closed_records(records, "*-closed-r*.jsonl"):
+        out.setdefault(rec["case_id"], rec)
     return out
 
 
 def count_closed(records: Path, attempt: str) -> tuple[int, int]:
     """(points recorded, of which failed) by one attempt (progress of an MPI sweep)."""
-    done = failed = 0
-    for path in records.glob(f"{attempt}-closed-r*.jsonl"):
-        for line in path.read_text().splitlines():
-            try:
-                rec = json.loads(line)
-            except json.JSONDecodeError:
-                continue
-            done += 1
-            failed += 0 if rec["success"] else 1
-    return done, failed
+    recs = list(_closed_records(records, f"{attempt}-closed-r*.jsonl"))
+    return len(recs), sum(1 for r in recs if not r["success"])
 
 
 def rerun_best(config, result, out_dir: Path) -> dict | None:
@@ -115,7 +117,7 @@ def rerun_best(config, result, out_dir: Path) -> dict | None:
         return None
     best = min(rows, key=lambda r: r["closure.propellant_mass_fraction"])
     planned = next(p for p in result.plan if p.case_id == best["case_id"])
-    guidance = "optimal" if config.doe.each_case == "close_guided" else None
-    res = close(resolve_case(config, planned).full_config, out_dir, verbose=False, guidance=guidance)
+    res = close(resolve_case(config, planned).full_config, out_dir, verbose=False,
+                guidance=closure_guidance(config.doe))
     return {"label": best["label"], "case_id": best["case_id"], "status": res.status,
             "propellant_mass_fraction": res.propellant_mass_fraction, "out_dir": str(out_dir)}
