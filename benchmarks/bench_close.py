@@ -14,7 +14,7 @@ from pathlib import Path
 
 from tsto_mdo.case import load_case
 from tsto_mdo.drivers.close import close
-from tsto_mdo.drivers.doe import run_doe
+from bench_doe import serial_against_parallel  # the serial-vs-MPI measurement, one place
 
 ROOT = Path(__file__).resolve().parents[1]
 SWEEP = f"""extends = "{(ROOT / 'cases' / 'baseline.toml').as_posix()}"
@@ -58,17 +58,11 @@ def main() -> None:
             return
         case = tmp / "sweep.toml"
         case.write_text(SWEEP)
-        rates = {}
-        for procs in (1, args.procs):
-            t0 = time.perf_counter()
-            sweep = run_doe(case, tmp / f"p{procs}", procs=procs, fresh=True, progress=False, plots=False)
-            wall = time.perf_counter() - t0
+        def describe(sweep, wall):
             n = len(sweep.records)
             closed = sum(1 for r in sweep.rows() if r.get("closure.status") == "closed")
-            rates[procs] = 60.0 * n / wall
-            print(f"procs={procs}: {n} points ({closed} closed) in {wall:.1f} s -> "
-                  f"{rates[procs]:.2f} closed points/min")
-        print(f"speed-up with {args.procs} processes: {rates[args.procs] / rates[1]:.2f}x")
+            return 60.0 * n / wall, f"{n} points ({closed} closed) in {wall:.1f} s -> {60.0 * n / wall:.2f} closed points/min"
+        serial_against_parallel(case, tmp, args.procs, describe)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 

@@ -35,6 +35,19 @@ upper = 52
 """
 
 
+def serial_against_parallel(case: Path, tmp: Path, procs: int, describe) -> dict:
+    """Run the sweep ``case`` serial and on ``procs`` MPI processes; ``describe(result, wall)``
+    gives (rate, the line to print). Prints the speed-up; returns procs -> rate."""
+    rates = {}
+    for n in (1, procs):
+        t0 = time.perf_counter()
+        res = run_doe(case, tmp / f"p{n}", procs=n, fresh=True, progress=False, plots=False)
+        rates[n], line = describe(res, time.perf_counter() - t0)
+        print(f"procs={n}: {line}")
+    print(f"speed-up with {procs} processes: {rates[procs] / rates[1]:.2f}x")
+    return rates
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--procs", type=int, default=2)
@@ -44,16 +57,11 @@ def main() -> None:
     try:
         case = tmp / "sweep.toml"
         case.write_text(SWEEP.format(levels=args.levels))
-        rates = {}
-        for procs in (1, args.procs):
-            t0 = time.perf_counter()
-            res = run_doe(case, tmp / f"p{procs}", procs=procs, fresh=True, progress=False, plots=False)
-            wall = time.perf_counter() - t0
+        def describe(res, wall):
             n = len(res.records)
-            rates[procs] = n / wall
-            print(f"procs={procs}: {n} cases ({res.n_ok} ok, {res.n_failed} failed) in {wall:.2f} s "
-                  f"-> {rates[procs]:.2f} cases/s")
-        print(f"speed-up with {args.procs} processes: {rates[args.procs] / rates[1]:.2f}x")
+            return n / wall, (f"{n} cases ({res.n_ok} ok, {res.n_failed} failed) in {wall:.2f} s "
+                              f"-> {n / wall:.2f} cases/s")
+        serial_against_parallel(case, tmp, args.procs, describe)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
