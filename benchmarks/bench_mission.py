@@ -55,7 +55,7 @@ def main(repeats: int = 5, with_optimizer: bool = True) -> dict:
     out["warm_s"] = _median(warm, repeats)
 
     def warm_planform(i):
-        prob.set_val("wing:panels:span", [11.35 + 0.01 * (i + 1)], units="m")
+        prob.set_val("first_stage:wing:panels:span", [11.35 + 0.01 * (i + 1)], units="m")
         prob.run_model()
     out["warm_new_planform_s"] = _median(warm_planform, repeats)
 

@@ -23,7 +23,7 @@ def body_from_config(config):
     for st, t in THRUST_VAC_N.items():
         prob.set_val(f"{st}:thrust_vac", t, units="N")
     prob.run_model()
-    g = lambda k: float(prob.get_val(f"fuselage:{k}")[0])  # noqa: E731
+    g = lambda k: float(prob.get_val(f"first_stage:fuselage_{k}")[0])  # noqa: E731
     return body_shape(g("length"), g("nose_length"), g("section_area"), g("section_perimeter"))
 
 

@@ -115,10 +115,10 @@ def baseline():
 
 def test_baseline_planform_table_4_1(baseline):
     _, prob = baseline
-    assert prob.get_val("wing:area", units="m**2")[0] == pytest.approx(40.7, abs=0.05)
-    assert prob.get_val("wing:aspect_ratio")[0] == pytest.approx(3.16, abs=0.01)
-    assert prob.get_val("wing:span", units="m")[0] == pytest.approx(11.35)
-    assert prob.get_val("wing:taper_ratio")[0] == pytest.approx(1.45 / 5.72)
+    assert prob.get_val("first_stage:wing_area", units="m**2")[0] == pytest.approx(40.7, abs=0.05)
+    assert prob.get_val("first_stage:wing_aspect_ratio")[0] == pytest.approx(3.16, abs=0.01)
+    assert prob.get_val("first_stage:wing_span", units="m")[0] == pytest.approx(11.35)
+    assert prob.get_val("first_stage:wing_taper_ratio")[0] == pytest.approx(1.45 / 5.72)
 
 
 @pytest.mark.xfail(strict=True, reason=(
@@ -132,7 +132,7 @@ def test_baseline_planform_table_4_1(baseline):
     "-28.0 %). Reported miss."))
 def test_baseline_fuselage_length_within_10pct_of_15_6_m(baseline):
     _, prob = baseline
-    assert prob.get_val("fuselage:length", units="m")[0] == pytest.approx(15.6, rel=rel_tol("fuselage.length_m"))
+    assert prob.get_val("first_stage:fuselage_length", units="m")[0] == pytest.approx(15.6, rel=rel_tol("fuselage.length_m"))
 
 
 def test_baseline_fuselage_length_is_eq_2_15(baseline):
@@ -140,7 +140,7 @@ def test_baseline_fuselage_length_is_eq_2_15(baseline):
     g = lambda n: prob.get_val(n, units="m")[0]  # noqa: E731
     parts = (g("first_stage:engine_length") + g("first_stage:oxidizer_tank_length")
              + g("first_stage:fuel_tank_length") + g("upper_stage:length") + 1.4 * 2.4)
-    assert g("fuselage:length") == pytest.approx(parts, rel=1e-12)
+    assert g("first_stage:fuselage_length") == pytest.approx(parts, rel=1e-12)
     assert g("upper_stage:length") == pytest.approx(
         g("upper_stage:engine_length") + g("upper_stage:oxidizer_tank_length") + g("upper_stage:fuel_tank_length")
         + 0.97, rel=1e-12)
@@ -149,7 +149,7 @@ def test_baseline_fuselage_length_is_eq_2_15(baseline):
 def test_body_shape_for_aero(baseline):
     _, prob = baseline
     shape = vehicle_body_shape(prob)
-    assert shape.length == pytest.approx(prob.get_val("fuselage:length")[0])
+    assert shape.length == pytest.approx(prob.get_val("first_stage:fuselage_length")[0])
     assert shape.base_area == pytest.approx(np.pi * 1.2**2)
     assert shape.x[0] == 0.0 and shape.x[-1] == pytest.approx(shape.length)
     assert np.all(np.diff(shape.x) > 0) and np.all(np.diff(shape.area) >= -1e-12)
@@ -167,7 +167,7 @@ def test_parallel_layout_is_shorter_with_larger_base():
         prob.set_val("first_stage:propellant_mass", 22000.0)
         prob.set_val("upper_stage:propellant_mass", 5000.0)
         prob.run_model()
-        out[key] = {n: prob.get_val(f"fuselage:{n}")[0] for n in ("length", "base_area", "height", "wetted_area")}
+        out[key] = {n: prob.get_val(f"first_stage:fuselage_{n}")[0] for n in ("length", "base_area", "height", "wetted_area")}
     assert out["parallel"]["length"] < out["series"]["length"] - 3.0
     assert out["parallel"]["base_area"] > out["series"]["base_area"]  # section 5.2: larger base
     assert out["parallel"]["height"] == pytest.approx(2.4 + 1.6)
@@ -184,18 +184,18 @@ def test_partials_geometry_and_planform():
         prob.setup(force_alloc_complex=True)
         prob.set_val("first_stage:thrust_vac", 531e3)
         prob.set_val("upper_stage:thrust_vac", 39.8e3)
-        prob.set_val("wing:root_chord", 5.72)
-        prob.set_val("wing:x_le_mac", 2.27)
+        prob.set_val("first_stage:wing_root_chord", 5.72)
+        prob.set_val("first_stage:wing_x_le_mac", 2.27)
         prob.run_model()
         data = prob.check_partials(method="fd", form="central", step=1e-6, out_stream=None)
         assert_check_partials(data, atol=1e-4, rtol=1e-4)
     prob = om.Problem(reports=False)
     prob.model.add_subsystem("p", PlanformComp(n_panels=2), promotes=["*"])
     prob.setup(force_alloc_complex=True)
-    prob.set_val("wing:panels:root_chord", [6.0, 3.0])
-    prob.set_val("wing:panels:tip_chord", [3.0, 1.0])
-    prob.set_val("wing:panels:span", [4.0, 8.0])
-    prob.set_val("wing:panels:le_sweep", [60.0, 40.0])
+    prob.set_val("first_stage:wing:panels:root_chord", [6.0, 3.0])
+    prob.set_val("first_stage:wing:panels:tip_chord", [3.0, 1.0])
+    prob.set_val("first_stage:wing:panels:span", [4.0, 8.0])
+    prob.set_val("first_stage:wing:panels:le_sweep", [60.0, 40.0])
     prob.run_model()
     data = prob.check_partials(method="fd", form="central", out_stream=None)
     assert_check_partials(data, atol=1e-5, rtol=1e-5)

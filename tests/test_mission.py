@@ -104,14 +104,14 @@ def test_dive_pressure_coupled_to_trajectory():
     c = with_overrides(load_case(CASES / "baseline.toml"), {"model.couple_dive_pressure": True})
     prob = build_mission_problem(c)
     prob.run_model()
-    q_l = prob.get_val("structure:dive_dynamic_pressure", units="kPa")[0]
+    q_l = prob.get_val("first_stage:structure:dive_dynamic_pressure", units="kPa")[0]
     q_max = prob.model.first_stage_flight.first_stage_trajectory.last_result.ret["max_dynamic_pressure_kPa"]
     assert q_l == pytest.approx(q_max, rel=1e-4)
     # a larger q_L than the uncoupled 22.3 kPa makes the fuselage heavier (Eq. 2.30)
     assert q_l > 22.3
     base = build_mission_problem(load_case(CASES / "baseline.toml"))
     base.run_model()
-    assert prob.get_val("first_stage:mass:fuselage")[0] > base.get_val("first_stage:mass:fuselage")[0]
+    assert prob.get_val("first_stage:mass_breakdown:fuselage")[0] > base.get_val("first_stage:mass_breakdown:fuselage")[0]
 
 
 def test_cli_exit_codes(tmp_path, capsys):

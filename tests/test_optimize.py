@@ -260,7 +260,7 @@ def test_optimizer_bounds_are_tightened_by_its_tolerance(tmp_path):
     prob = build_optimization_problem(cfg, out_dir=tmp_path / "o")
     prob.final_setup()
     cons = prob.model.get_constraints()
-    runway = cons["first_stage:downrange_at_landing"]
+    runway = cons["return:downrange_at_landing"]
     assert runway["upper"] == pytest.approx(-2e-3) and runway["units"] == "km"  # 2 m short of the runway
     assert cons["upper_stage:propellant_remaining"]["lower"] == pytest.approx(2e-3)  # 2 g left [kg]
 

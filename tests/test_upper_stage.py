@@ -272,7 +272,7 @@ def _problem(**options):
     p.set_val("staging_downrange", 25.0, units="km")
     p.set_val("dry_mass", 308.0, units="kg")
     p.set_val("propellant_mass", 6000.0, units="kg")
-    p.set_val("payload_mass", 250.0, units="kg")
+    p.set_val("mission:payload_mass", 250.0, units="kg")
     p.set_val("thrust_vac", 39.8, units="kN")
     p.set_val("mass_flow", THRUST.mass_flow, units="kg/s")
     p.set_val("steering_aoa", [-33.0, 10.0], units="deg")

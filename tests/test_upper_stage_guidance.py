@@ -186,7 +186,7 @@ def _component(guidance="optimal"):
             "staging_velocity": (STAGING.velocity, "m/s"),
             "staging_flight_path_angle": (STAGING.flight_path_angle, "rad"),
             "staging_downrange": (STAGING.downrange, "m"), "dry_mass": (DRY, "kg"),
-            "propellant_mass": (6000.0, "kg"), "payload_mass": (250.0, "kg"),
+            "propellant_mass": (6000.0, "kg"), "mission:payload_mass": (250.0, "kg"),
             "thrust_vac": (THRUST.thrust_vac, "N"), "mass_flow": (THRUST.mass_flow, "kg/s"),
             "latitude": (44.0, "deg"), "orbit_altitude": (600.0, "km"),
             "orbit_inclination": (math.degrees(sso_inclination(600e3)), "deg")}

@@ -21,32 +21,36 @@ from ..aero.table import AeroTable
 from ..case import Trajectory
 from ..trajectory.first_stage import FirstStageInputs, simulate_first_stage
 from ..trajectory.states import StageThrust
+from .. import names
+from .case_io import add_case_input
 
 FD_STEP = 1e-4  # relative forward-difference step (see module docstring)
 
-# (output name, key of the ``return`` object or budget, units, ref)
-_RETURN = (
-    ("reentry_downrange", "reentry_downrange_km", "km", 100.0),
-    ("peak_heat_flux", "peak_heat_flux_kW_m2", "kW/m**2", 100.0),
-    ("altitude_after_reentry", "altitude_after_reentry_km", "km", 10.0),
-    ("max_dynamic_pressure", "max_dynamic_pressure_kPa", "kPa", 10.0),
-    ("max_load_factor", "max_load_factor", None, 1.0),
-    ("min_reentry_altitude", "min_reentry_altitude_km", "km", 10.0),
-    ("reentry_floor_margin", "reentry_floor_margin_km", "km", 10.0),
-    ("glide_start_downrange", "glide_start_downrange_km", "km", 100.0),
-    ("effective_gliding_range", "effective_gliding_range_km", "km", 100.0),
-    ("downrange_at_landing", "downrange_at_landing_km", "km", 100.0),
-    ("returns_to_runway", "returns_to_runway", None, 1.0),
-    ("landing_ground_run", "landing_ground_run_m", "m", 100.0),
-    ("takeoff_ground_run", "takeoff_ground_run_m", "m", 100.0),
-)
+# outputs: summary keys (Contract 2) of the ``return`` object -> ref; names and units
+# follow from the key (tsto_mdo.names)
+_RETURN = {
+    "reentry_downrange_km": 100.0, "peak_heat_flux_kW_m2": 100.0, "altitude_after_reentry_km": 10.0,
+    "max_dynamic_pressure_kPa": 10.0, "max_load_factor": 1.0, "min_reentry_altitude_km": 10.0,
+    "reentry_floor_margin_km": 10.0, "glide_start_downrange_km": 100.0,
+    "effective_gliding_range_km": 100.0, "downrange_at_landing_km": 100.0, "returns_to_runway": 1.0,
+    "landing_ground_run_m": 100.0, "takeoff_ground_run_m": 100.0,
+}
 _BUDGET = ("flight_velocity", "gravity_loss", "aerodynamic_loss", "pressure_loss",
            "steering_loss", "total")
+# the staging state: summary key of ``staging`` -> (attribute of the result, ref)
+_STAGING = {"time_s": ("time", 100.0), "altitude_km": ("altitude", 100.0), "velocity_m_s": ("velocity", 1e3),
+            "flight_path_angle_deg": ("flight_path_angle", 1.0), "downrange_km": ("downrange", 10.0)}
+# the summary's units of a staging attribute are not the simulation's SI ones
+_STAGING_UNITS = {"time": "s", "altitude": "m", "velocity": "m/s", "flight_path_angle": "rad", "downrange": "m"}
 
 
 class FirstStageTrajectoryComp(om.ExplicitComponent):
     """First-stage flight from brake release to standstill; see
-    :func:`tsto_mdo.trajectory.first_stage.simulate_first_stage`."""
+    :func:`tsto_mdo.trajectory.first_stage.simulate_first_stage`.
+
+    Inputs are named as the vehicle model's outputs and the case's keys, outputs as the
+    summary keys ``staging.*``, ``first_stage.delta_v_m_s.*``, ``return.*``.
+    """
 
     def initialize(self):
         self.options.declare("mach_grid", types=np.ndarray, desc="aero table Mach grid (nM,)")
@@ -59,68 +63,60 @@ class FirstStageTrajectoryComp(om.ExplicitComponent):
     def setup(self):
         nm, na = self.options["mach_grid"].size, self.options["alpha_grid_deg"].size
         st = self.options["settings"]
-        self.add_input("dry_mass", 7000.0, units="kg", desc="first-stage dry mass")
-        self.add_input("propellant_mass", 30000.0, units="kg", desc="first-stage propellant")
-        self.add_input("upper_stage_mass", 6500.0, units="kg", desc="upper-stage total mass")
-        self.add_input("thrust_vac", 5.3e5, units="N", desc="all engines, incl. zeta_F")
-        self.add_input("mass_flow", 180.0, units="kg/s", desc="all engines")
-        self.add_input("exit_area", 0.6, units="m**2", desc="all engines")
-        self.add_input("quality_factor", 0.93, desc="zeta_F")
-        self.add_input("s_ref", 40.7, units="m**2", desc="aero reference area")
-        self.add_input("nose_radius", 0.04, units="m", desc="wing LE radius (Eq. 3.8)")
-        self.add_input("cl", np.zeros((nm, na)), desc="CL(Mach, alpha)")
-        self.add_input("cd", np.full((nm, na), 0.05), desc="CD(Mach, alpha)")
-        self.add_input("staging_flight_path_angle", st.staging_flight_path_angle_deg, units="deg")
-        self.add_input("boostback_reserve_fraction", st.boostback.reserve_fraction)
-        self.add_input("ascent_pullup_delay", st.ascent.pullup_delay_s, units="s")
-        self.add_input("ascent_pullup_extra_aoa", st.ascent.pullup_extra_aoa_deg, units="deg")
-        self.add_output("staging_time", 160.0, units="s")
-        self.add_output("staging_altitude", 1e5, units="m", ref=1e5)
-        self.add_output("staging_velocity", 1800.0, units="m/s", ref=1e3)
-        self.add_output("staging_flight_path_angle_out", 1.3, units="rad")
-        self.add_output("staging_downrange", 3e4, units="m", ref=1e4)
+        self.add_input("first_stage:dry_mass", 7000.0, units="kg")
+        add_case_input(self, "first_stage.propellant_mass_kg", 30000.0)
+        self.add_input("upper_stage:total_mass", 6500.0, units="kg")
+        self.add_input("first_stage:thrust_vac", 5.3e5, units="N", desc="all engines, incl. zeta_F")
+        self.add_input("first_stage:mass_flow", 180.0, units="kg/s", desc="all engines")
+        self.add_input("first_stage:exit_area", 0.6, units="m**2", desc="all engines")
+        self.add_input("first_stage:quality_factor", 0.93, desc="zeta_F")
+        self.add_input("aero:s_ref", 40.7, units="m**2", desc="aero reference area")
+        self.add_input("first_stage:wing_le_radius", 0.04, units="m", desc="nose radius of Eq. 3.8")
+        self.add_input("aero:CL", np.zeros((nm, na)), desc="CL(Mach, alpha)")
+        self.add_input("aero:CD", np.full((nm, na), 0.05), desc="CD(Mach, alpha)")
+        add_case_input(self, "trajectory.staging_flight_path_angle_deg", st.staging_flight_path_angle_deg)
+        add_case_input(self, "trajectory.boostback.reserve_fraction", st.boostback.reserve_fraction)
+        add_case_input(self, "trajectory.ascent.pullup_delay_s", st.ascent.pullup_delay_s)
+        add_case_input(self, "trajectory.ascent.pullup_extra_aoa_deg", st.ascent.pullup_extra_aoa_deg)
+        for key, (attr, ref) in _STAGING.items():
+            self.add_output(names.variable("staging." + key), 1.0, units=_STAGING_UNITS[attr],
+                            ref=ref * (1e3 if attr in ("altitude", "downrange") else 1.0))
         for name in _BUDGET:
-            self.add_output(f"delta_v_{name}", 100.0, units="m/s", ref=1e3)
-        for name, _key, units, ref in _RETURN:
-            self.add_output(name, 0.0, units=units, ref=ref)
+            self.add_output(f"first_stage:delta_v:{name}", 100.0, units="m/s", ref=1e3)
+        for key, ref in _RETURN.items():
+            self.add_output(names.variable("return." + key), 0.0, units=names.units(key), ref=ref)
         self.declare_partials("*", "*", method="fd", step=FD_STEP, step_calc="rel_avg", form="forward")
 
     def compute(self, inputs, outputs):
         o = self.options
+        x = lambda name: float(inputs[name][0])  # noqa: E731
         st = dataclasses.replace(
             o["settings"],
-            staging_flight_path_angle_deg=float(inputs["staging_flight_path_angle"][0]),
+            staging_flight_path_angle_deg=x("trajectory:staging_flight_path_angle"),
             boostback=dataclasses.replace(o["settings"].boostback,
-                                          reserve_fraction=float(inputs["boostback_reserve_fraction"][0])),
+                                          reserve_fraction=x("trajectory:boostback:reserve_fraction")),
             ascent=dataclasses.replace(o["settings"].ascent,
-                                       pullup_delay_s=float(inputs["ascent_pullup_delay"][0]),
-                                       pullup_extra_aoa_deg=float(inputs["ascent_pullup_extra_aoa"][0])))
+                                       pullup_delay_s=x("trajectory:ascent:pullup_delay"),
+                                       pullup_extra_aoa_deg=x("trajectory:ascent:pullup_extra_aoa")))
         table = AeroTable(mach=o["mach_grid"], alpha_deg=o["alpha_grid_deg"],
-                          cl=np.array(inputs["cl"]), cd=np.array(inputs["cd"]),
-                          s_ref=float(inputs["s_ref"][0]))
-        thrust = StageThrust(thrust_vac=float(inputs["thrust_vac"][0]),
-                             mass_flow=float(inputs["mass_flow"][0]),
-                             exit_area=float(inputs["exit_area"][0]),
-                             quality_factor=float(inputs["quality_factor"][0]))
+                          cl=np.array(inputs["aero:CL"]), cd=np.array(inputs["aero:CD"]),
+                          s_ref=x("aero:s_ref"))
+        thrust = StageThrust(thrust_vac=x("first_stage:thrust_vac"), mass_flow=x("first_stage:mass_flow"),
+                             exit_area=x("first_stage:exit_area"), quality_factor=x("first_stage:quality_factor"))
         try:
-            inp = FirstStageInputs(dry_mass=float(inputs["dry_mass"][0]),
-                                   propellant_mass=float(inputs["propellant_mass"][0]),
-                                   upper_stage_mass=float(inputs["upper_stage_mass"][0]),
-                                   thrust=thrust, aero=table,
-                                   nose_radius=float(inputs["nose_radius"][0]),
+            inp = FirstStageInputs(dry_mass=x("first_stage:dry_mass"),
+                                   propellant_mass=x("first_stage:propellant_mass"),
+                                   upper_stage_mass=x("upper_stage:total_mass"), thrust=thrust, aero=table,
+                                   nose_radius=x("first_stage:wing_le_radius"),
                                    launch_elevation=o["launch_elevation"], settings=st)
         except ValueError as exc:
             raise om.AnalysisError(f"first-stage trajectory: bad input ({exc})") from None
         res = simulate_first_stage(inp)
         if not self.under_approx:
             self.last_result = res
-        s = res.staging
-        outputs["staging_time"] = s.time
-        outputs["staging_altitude"] = s.altitude
-        outputs["staging_velocity"] = s.velocity
-        outputs["staging_flight_path_angle_out"] = s.flight_path_angle
-        outputs["staging_downrange"] = s.downrange
+        for key, (attr, _ref) in _STAGING.items():
+            outputs[names.variable("staging." + key)] = getattr(res.staging, attr)
         for name in _BUDGET:
-            outputs[f"delta_v_{name}"] = getattr(res.delta_v, name)
-        for name, key, _u, _r in _RETURN:
-            outputs[name] = float(res.ret[key])
+            outputs[f"first_stage:delta_v:{name}"] = getattr(res.delta_v, name)
+        for key in _RETURN:
+            outputs[names.variable("return." + key)] = float(res.ret[key])

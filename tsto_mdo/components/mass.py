@@ -11,6 +11,7 @@ import openmdao.api as om
 
 from ..case import CaseConfig
 from ..physics import mass as phys
+from .case_io import add_case_input
 
 _TANK_INPUTS = (("fuel_volume", "m**3"), ("oxidizer_volume", "m**3"), ("fuel_tank_length", "m"),
                 ("fuel_tank_diameter", "m"), ("oxidizer_tank_length", "m"), ("oxidizer_tank_diameter", "m"))
@@ -21,7 +22,7 @@ def _propulsion_kwargs(inputs, st, stage_cfg, diameter, length):
     e, t = stage_cfg.engine, stage_cfg.tanks
     kw = {name: inputs[f"{st}:{name}"][0] for name, _u in _TANK_INPUTS}
     kw.update(thrust_vac_per_engine=inputs[f"{st}:thrust_vac"][0] / e.count, engine_count=e.count,
-              chamber_pressure=inputs[f"{st}:chamber_pressure"][0], fuel=e.fuel, oxidizer=e.oxidizer,
+              chamber_pressure=inputs[f"{st}:engine:chamber_pressure"][0], fuel=e.fuel, oxidizer=e.oxidizer,
               tank_pressure=t.tank_pressure_MPa * 1e6, pressurant_gas=t.pressurant_gas,
               pressurant_temperature=t.pressurant_temperature_K, pressurant_pressure=t.pressurant_pressure_MPa * 1e6,
               diameter=diameter, length=length)
@@ -30,7 +31,8 @@ def _propulsion_kwargs(inputs, st, stage_cfg, diameter, length):
 
 def _add_propulsion_inputs(comp, st, stage_cfg):
     comp.add_input(f"{st}:thrust_vac", 1e5, units="N", desc="all engines")
-    comp.add_input(f"{st}:chamber_pressure", stage_cfg.engine.chamber_pressure_MPa * 1e6, units="Pa")
+    add_case_input(comp, f"{st}.engine.chamber_pressure_MPa", stage_cfg.engine.chamber_pressure_MPa * 1e6,
+                   units="Pa")
     for name, units in _TANK_INPUTS:
         comp.add_input(f"{st}:{name}", 1.0, units=units)
 
@@ -46,13 +48,13 @@ class UpperStageMass(om.ExplicitComponent):
         us = c.upper_stage
         _add_propulsion_inputs(self, "upper_stage", us)
         self.add_input("upper_stage:length", 5.0, units="m")
-        self.add_input("upper_stage:body_diameter", 2.0, units="m")
-        self.add_input("upper_stage:propellant_mass", us.propellant_mass_kg, units="kg")
-        self.add_input("payload_mass", c.mission.payload_mass_kg, units="kg")
-        self.add_input("uncertainty:upper_stage_dry_mass", c.uncertainty.upper_stage_dry_mass,
+        self.add_input("upper_stage:diameter", 2.0, units="m")
+        add_case_input(self, "upper_stage.propellant_mass_kg", us.propellant_mass_kg)
+        add_case_input(self, "mission.payload_mass_kg", c.mission.payload_mass_kg)
+        add_case_input(self, "uncertainty.upper_stage_dry_mass", c.uncertainty.upper_stage_dry_mass,
                        desc="dry-mass factor, section 4.4.1")
         for row in phys.UPPER_STAGE_ROWS:
-            self.add_output(f"upper_stage:mass:{row}", 1.0, units="kg", ref=100.0)
+            self.add_output(f"upper_stage:mass_breakdown:{row}", 1.0, units="kg", ref=100.0)
         self.add_output("upper_stage:dry_mass", 300.0, units="kg", ref=100.0)
         self.add_output("upper_stage:total_mass", 6000.0, units="kg", ref=1e3, desc="dry + propellant + payload")
         self.add_output("upper_stage:propellant_mass_fraction", 0.9, desc="propellant / total")
@@ -62,15 +64,15 @@ class UpperStageMass(om.ExplicitComponent):
         us = self.options["config"].upper_stage
         try:
             rows, dry = phys.upper_stage_breakdown(
-                payload_mass=inputs["payload_mass"][0],
+                payload_mass=inputs["mission:payload_mass"][0],
                 dry_mass_factor=inputs["uncertainty:upper_stage_dry_mass"][0],
-                **_propulsion_kwargs(inputs, "upper_stage", us, inputs["upper_stage:body_diameter"][0],
+                **_propulsion_kwargs(inputs, "upper_stage", us, inputs["upper_stage:diameter"][0],
                                      inputs["upper_stage:length"][0]))
         except ValueError as exc:
             raise om.AnalysisError(f"upper-stage mass: {exc}") from None
         for row, value in rows.items():
-            outputs[f"upper_stage:mass:{row}"] = value
-        total = dry + inputs["upper_stage:propellant_mass"][0] + inputs["payload_mass"][0]
+            outputs[f"upper_stage:mass_breakdown:{row}"] = value
+        total = dry + inputs["upper_stage:propellant_mass"][0] + inputs["mission:payload_mass"][0]
         outputs["upper_stage:dry_mass"] = dry
         outputs["upper_stage:total_mass"] = total
         outputs["upper_stage:propellant_mass_fraction"] = inputs["upper_stage:propellant_mass"][0] / total
@@ -88,23 +90,24 @@ class FirstStageMass(om.ExplicitComponent):
         _add_propulsion_inputs(self, "first_stage", fs)
         self.add_input("first_stage:total_mass", 4e4, units="kg", desc="take-off mass W_TO")
         self.add_input("upper_stage:total_mass", 6e3, units="kg", desc="payload of the first stage")
-        self.add_input("fuselage:length", 15.0, units="m")
-        self.add_input("fuselage:height", 2.4, units="m")
-        self.add_input("fuselage:equivalent_diameter", 2.4, units="m")
+        self.add_input("first_stage:fuselage_length", 15.0, units="m")
+        self.add_input("first_stage:fuselage_height", 2.4, units="m")
+        self.add_input("first_stage:fuselage_equivalent_diameter", 2.4, units="m")
         for name, units in (("area", "m**2"), ("aspect_ratio", None), ("taper_ratio", None),
                             ("le_sweep", "rad"), ("thickness_to_chord", None)):
-            self.add_input(f"wing:{name}", 1.0, units=units)
+            self.add_input(f"first_stage:wing_{name}", 1.0, units=units)
         for name, units in (("area", "m**2"), ("aspect_ratio", None), ("taper_ratio", None),
                             ("quarter_chord_sweep", "rad"), ("arm", "m")):
-            self.add_input(f"vertical_tail:{name}", 1.0, units=units)
+            self.add_input(f"first_stage:vertical_tail_{name}", 1.0, units=units)
         s = fs.structure
-        self.add_input("structure:ultimate_load_factor", s.ultimate_load_factor)
-        self.add_input("structure:dive_dynamic_pressure", s.dive_dynamic_pressure_kPa * 1e3, units="Pa")
-        self.add_input("structure:max_mach_sea_level", s.max_mach_sea_level)
-        self.add_input("uncertainty:first_stage_dry_mass", c.uncertainty.first_stage_dry_mass,
+        add_case_input(self, "first_stage.structure.ultimate_load_factor", s.ultimate_load_factor)
+        add_case_input(self, "first_stage.structure.dive_dynamic_pressure_kPa", s.dive_dynamic_pressure_kPa * 1e3,
+                       units="Pa")
+        add_case_input(self, "first_stage.structure.max_mach_sea_level", s.max_mach_sea_level)
+        add_case_input(self, "uncertainty.first_stage_dry_mass", c.uncertainty.first_stage_dry_mass,
                        desc="dry-mass factor, section 4.4.1")
         for row in phys.FIRST_STAGE_ROWS:
-            self.add_output(f"first_stage:mass:{row}", 100.0, units="kg", ref=1e3)
+            self.add_output(f"first_stage:mass_breakdown:{row}", 100.0, units="kg", ref=1e3)
         self.add_output("first_stage:dry_mass", 7000.0, units="kg", ref=1e3)
         self.declare_partials("*", "*", method="cs")
 
@@ -114,27 +117,27 @@ class FirstStageMass(om.ExplicitComponent):
         try:
             rows, dry = phys.first_stage_breakdown(
                 takeoff_mass=v("first_stage:total_mass"), upper_stage_mass=v("upper_stage:total_mass"),
-                wing={k: v(f"wing:{k}") for k in ("area", "aspect_ratio", "taper_ratio", "le_sweep",
+                wing={k: v(f"first_stage:wing_{k}") for k in ("area", "aspect_ratio", "taper_ratio", "le_sweep",
                                                    "thickness_to_chord")},
-                vertical_tail={"area": v("vertical_tail:area"), "aspect_ratio": v("vertical_tail:aspect_ratio"),
-                               "taper_ratio": v("vertical_tail:taper_ratio"),
-                               "quarter_chord_sweep": v("vertical_tail:quarter_chord_sweep"),
-                               "tail_arm": v("vertical_tail:arm"),
+                vertical_tail={"area": v("first_stage:vertical_tail_area"), "aspect_ratio": v("first_stage:vertical_tail_aspect_ratio"),
+                               "taper_ratio": v("first_stage:vertical_tail_taper_ratio"),
+                               "quarter_chord_sweep": v("first_stage:vertical_tail_quarter_chord_sweep"),
+                               "tail_arm": v("first_stage:vertical_tail_arm"),
                                "rudder_to_tail_area": fs.vertical_tail.rudder_to_tail_area},
-                fuselage_height=v("fuselage:height"),
-                ultimate_load_factor=v("structure:ultimate_load_factor"),
-                dive_dynamic_pressure=v("structure:dive_dynamic_pressure"),
-                max_mach_sea_level=v("structure:max_mach_sea_level"),
+                fuselage_height=v("first_stage:fuselage_height"),
+                ultimate_load_factor=v("first_stage:structure:ultimate_load_factor"),
+                dive_dynamic_pressure=v("first_stage:structure:dive_dynamic_pressure"),
+                max_mach_sea_level=v("first_stage:structure:max_mach_sea_level"),
                 dry_mass_factor=v("uncertainty:first_stage_dry_mass"),
-                **_propulsion_kwargs(inputs, "first_stage", fs, v("fuselage:equivalent_diameter"),
-                                     v("fuselage:length")))
+                **_propulsion_kwargs(inputs, "first_stage", fs, v("first_stage:fuselage_equivalent_diameter"),
+                                     v("first_stage:fuselage_length")))
         except ValueError as exc:
             raise om.AnalysisError(f"first-stage mass: {exc}") from None
         if not np.isfinite(np.real(dry)):
             raise om.AnalysisError(f"first-stage mass: dry mass not finite for take-off mass "
                                    f"{np.real(v('first_stage:total_mass')):.1f} kg")
         for row, value in rows.items():
-            outputs[f"first_stage:mass:{row}"] = value
+            outputs[f"first_stage:mass_breakdown:{row}"] = value
         outputs["first_stage:dry_mass"] = dry
 
 
@@ -146,7 +149,7 @@ class TakeoffMass(om.ExplicitComponent):
 
     def setup(self):
         self.add_input("first_stage:dry_mass", 7000.0, units="kg")
-        self.add_input("first_stage:propellant_mass", 3e4, units="kg")
+        add_case_input(self, "first_stage.propellant_mass_kg", 3e4)
         self.add_input("upper_stage:total_mass", 6e3, units="kg")
         self.add_output("first_stage:total_mass", self.options["initial_guess"], units="kg", ref=1e4)
         self.add_output("first_stage:propellant_mass_fraction", 0.7, desc="propellant / take-off mass")

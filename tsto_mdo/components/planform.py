@@ -5,6 +5,7 @@ import numpy as np
 import openmdao.api as om
 
 from ..physics.planform import planform_properties, vertical_tail_properties
+from .case_io import add_case_input
 
 # (output name, Planform attribute, units, description)
 WING_OUTPUTS = (
@@ -32,7 +33,10 @@ TAIL_OUTPUTS = (
 class PlanformComp(om.ExplicitComponent):
     """Wing of ``n_panels`` spanwise panels and a single vertical tail (section 2.2/2.4).
 
-    Inputs ``wing:*`` are per panel (span counts both halves). Complex-step partials.
+    Inputs are the case keys ``first_stage.wing.panels[i].*`` (arrays over the panels; span
+    counts both halves) and ``first_stage.vertical_tail.*``; outputs
+    ``first_stage:wing_<property>`` and ``first_stage:vertical_tail_<property>``.
+    Complex-step partials.
     """
 
     def initialize(self):
@@ -40,35 +44,34 @@ class PlanformComp(om.ExplicitComponent):
 
     def setup(self):
         n = self.options["n_panels"]
-        self.add_input("wing:panels:root_chord", np.full(n, 5.0), units="m")
-        self.add_input("wing:panels:tip_chord", np.full(n, 1.5), units="m")
-        self.add_input("wing:panels:span", np.full(n, 10.0), units="m", desc="both halves")
-        self.add_input("wing:panels:le_sweep", np.full(n, 45.0), units="deg")
-        self.add_input("wing:panels:thickness_to_chord", np.full(n, 0.08))
-        self.add_input("wing:panels:le_radius_to_chord", np.full(n, 0.01))
-        self.add_input("vertical_tail:root_chord", 2.5, units="m")
-        self.add_input("vertical_tail:tip_chord", 1.0, units="m")
-        self.add_input("vertical_tail:span", 2.2, units="m")
-        self.add_input("vertical_tail:le_sweep", 45.0, units="deg")
+        w = "first_stage.wing.panels[i]."
+        add_case_input(self, w + "root_chord_m", np.full(n, 5.0))
+        add_case_input(self, w + "tip_chord_m", np.full(n, 1.5))
+        add_case_input(self, w + "span_m", np.full(n, 10.0), desc="both halves")
+        add_case_input(self, w + "le_sweep_deg", np.full(n, 45.0))
+        add_case_input(self, w + "thickness_to_chord", np.full(n, 0.08))
+        add_case_input(self, w + "le_radius_to_chord", np.full(n, 0.01))
+        for key, val in (("root_chord_m", 2.5), ("tip_chord_m", 1.0), ("span_m", 2.2), ("le_sweep_deg", 45.0)):
+            add_case_input(self, "first_stage.vertical_tail." + key, val)
         for name, _attr, units, desc in WING_OUTPUTS:
-            self.add_output(f"wing:{name}", 1.0, units=units, desc=desc)
+            self.add_output(f"first_stage:wing_{name}", 1.0, units=units, desc=desc)
         for name, units in TAIL_OUTPUTS:
-            self.add_output(f"vertical_tail:{name}", 1.0, units=units)
-        self.declare_partials("wing:*", "wing:panels:*", method="cs")
-        self.declare_partials("vertical_tail:*", "vertical_tail:*", method="cs")
+            self.add_output(f"first_stage:vertical_tail_{name}", 1.0, units=units)
+        self.declare_partials("first_stage:wing_*", "first_stage:wing:panels:*", method="cs")
+        self.declare_partials("first_stage:vertical_tail_*", "first_stage:vertical_tail:*", method="cs")
 
     def compute(self, inputs, outputs):
-        for name in ("wing:panels:root_chord", "wing:panels:span"):
+        for name in ("first_stage:wing:panels:root_chord", "first_stage:wing:panels:span"):
             if np.any(np.real(inputs[name]) <= 0.0):
                 raise om.AnalysisError(f"{name} must be > 0, got {inputs[name]}")
-        p = planform_properties(inputs["wing:panels:root_chord"], inputs["wing:panels:tip_chord"], inputs["wing:panels:span"],
-                                inputs["wing:panels:le_sweep"] * (np.pi / 180.0), inputs["wing:panels:thickness_to_chord"],
-                                inputs["wing:panels:le_radius_to_chord"])
+        p = planform_properties(inputs["first_stage:wing:panels:root_chord"], inputs["first_stage:wing:panels:tip_chord"], inputs["first_stage:wing:panels:span"],
+                                inputs["first_stage:wing:panels:le_sweep"] * (np.pi / 180.0), inputs["first_stage:wing:panels:thickness_to_chord"],
+                                inputs["first_stage:wing:panels:le_radius_to_chord"])
         for name, attr, _u, _d in WING_OUTPUTS:
-            outputs[f"wing:{name}"] = getattr(p, attr)
-        if np.real(inputs["vertical_tail:root_chord"][0]) <= 0.0 or np.real(inputs["vertical_tail:span"][0]) <= 0.0:
+            outputs[f"first_stage:wing_{name}"] = getattr(p, attr)
+        if np.real(inputs["first_stage:vertical_tail:root_chord"][0]) <= 0.0 or np.real(inputs["first_stage:vertical_tail:span"][0]) <= 0.0:
             raise om.AnalysisError("vertical tail root chord and span must be > 0")
-        vt = vertical_tail_properties(inputs["vertical_tail:root_chord"][0], inputs["vertical_tail:tip_chord"][0],
-                                      inputs["vertical_tail:span"][0], inputs["vertical_tail:le_sweep"][0] * (np.pi / 180.0))
+        vt = vertical_tail_properties(inputs["first_stage:vertical_tail:root_chord"][0], inputs["first_stage:vertical_tail:tip_chord"][0],
+                                      inputs["first_stage:vertical_tail:span"][0], inputs["first_stage:vertical_tail:le_sweep"][0] * (np.pi / 180.0))
         for name, _u in TAIL_OUTPUTS:
-            outputs[f"vertical_tail:{name}"] = vt[name]
+            outputs[f"first_stage:vertical_tail_{name}"] = vt[name]

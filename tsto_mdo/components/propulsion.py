@@ -12,6 +12,7 @@ import openmdao.api as om
 
 from ..case import Engine
 from ..physics import propulsion as prop
+from .case_io import add_case_input
 
 # (output name, key in nozzle_performance, scale by engine count?)
 _OUTPUTS = (
@@ -32,32 +33,49 @@ _FD_REL_STEP = 1e-4  # relative step on O/F and pc for the CEA black box
 
 
 class PropulsionComp(om.ExplicitComponent):
-    """Engine performance of one stage; inputs default to the case's engine table."""
+    """Engine performance of one stage. Inputs are the case keys ``<stage>.engine.*``
+    (``first_stage:engine:mixture_ratio`` ...), outputs ``<stage>:thrust_vac`` ... (the
+    summary keys' names, tsto_mdo.names)."""
 
     def initialize(self):
         self.options.declare("engine", types=Engine, desc="tsto_mdo.case.Engine of this stage")
+        self.options.declare("stage", values=("first_stage", "upper_stage"))
 
     def setup(self):
-        e = self.options["engine"]
-        self.add_input("mixture_ratio", e.mixture_ratio, desc="O/F by mass")
-        self.add_input("chamber_pressure", e.chamber_pressure_MPa * 1e6, units="Pa")
-        self.add_input("mass_flow_per_engine", e.mass_flow_kg_s, units="kg/s")
-        self.add_input("exit_diameter", e.exit_diameter_m, units="m", desc="per engine")
-        self.add_output("thrust_vac", 1e5, units="N", ref=1e5, desc="all engines, incl. zeta_F")
-        self.add_output("thrust_sl", 1e5, units="N", ref=1e5, desc="all engines, incl. zeta_F")
-        self.add_output("isp_vac", 300.0, units="s", ref=300.0)
-        self.add_output("isp_sl", 250.0, units="s", ref=300.0)
-        self.add_output("mass_flow", 100.0, units="kg/s", desc="all engines")
-        self.add_output("exit_area", 0.5, units="m**2", desc="all engines")
-        self.add_output("throat_area", 0.01, units="m**2", ref=0.01, desc="per engine")
-        self.add_output("expansion_ratio", 20.0, desc="Ae/At")
-        self.add_output("exit_pressure", 5e4, units="Pa", ref=1e4)
-        self.add_output("quality_factor", e.thrust_quality_factor, desc="zeta_F, Eq. 2.8")
+        e, st = self.options["engine"], self.options["stage"]
+        # short label -> variable name (the labels index _WRT and the partials below)
+        self._in_names = {
+            "mixture_ratio": add_case_input(self, f"{st}.engine.mixture_ratio", e.mixture_ratio,
+                                            desc="O/F by mass"),
+            "chamber_pressure": add_case_input(self, f"{st}.engine.chamber_pressure_MPa",
+                                               e.chamber_pressure_MPa * 1e6, units="Pa"),
+            "mass_flow_per_engine": add_case_input(self, f"{st}.engine.mass_flow_kg_s", e.mass_flow_kg_s,
+                                                   desc="per engine"),
+            "exit_diameter": add_case_input(self, f"{st}.engine.exit_diameter_m", e.exit_diameter_m,
+                                            desc="per engine"),
+        }
+        self._out_names = {name: f"{st}:{name}" for name in (*(o[0] for o in _OUTPUTS), "mass_flow", "quality_factor")}
+        o = self._out_names
+        self.add_output(o["thrust_vac"], 1e5, units="N", ref=1e5, desc="all engines, incl. zeta_F")
+        self.add_output(o["thrust_sl"], 1e5, units="N", ref=1e5, desc="all engines, incl. zeta_F")
+        self.add_output(o["isp_vac"], 300.0, units="s", ref=300.0)
+        self.add_output(o["isp_sl"], 250.0, units="s", ref=300.0)
+        self.add_output(o["mass_flow"], 100.0, units="kg/s", desc="all engines")
+        self.add_output(o["exit_area"], 0.5, units="m**2", desc="all engines")
+        self.add_output(o["throat_area"], 0.01, units="m**2", ref=0.01, desc="per engine")
+        self.add_output(o["expansion_ratio"], 20.0, desc="Ae/At")
+        self.add_output(o["exit_pressure"], 5e4, units="Pa", ref=1e4)
+        self.add_output(o["quality_factor"], e.thrust_quality_factor, desc="zeta_F, Eq. 2.8")
         every = ["mixture_ratio", "chamber_pressure", "mass_flow_per_engine", "exit_diameter"]
         for name, _, _ in _OUTPUTS:
-            self.declare_partials(name, _WRT.get(name, every))
-        self.declare_partials("mass_flow", "mass_flow_per_engine", val=float(e.count))
+            self.declare_partials(o[name], [self._in_names[w] for w in _WRT.get(name, every)])
+        self.declare_partials(o["mass_flow"], self._in_names["mass_flow_per_engine"], val=float(e.count))
         # quality_factor is a constant of the case: no partials.
+
+    def _read(self, inputs):
+        """(O/F, pc, mdot per engine, De) from the inputs."""
+        return tuple(float(inputs[self._in_names[k]][0]) for k in
+                     ("mixture_ratio", "chamber_pressure", "mass_flow_per_engine", "exit_diameter"))
 
     # ------------------------------------------------------------------ helpers
     def _combustion(self, mr, pc):
@@ -82,17 +100,15 @@ class PropulsionComp(om.ExplicitComponent):
 
     # ------------------------------------------------------------------ OpenMDAO API
     def compute(self, inputs, outputs):
-        mr, pc = float(inputs["mixture_ratio"][0]), float(inputs["chamber_pressure"][0])
-        mdot, d_e = float(inputs["mass_flow_per_engine"][0]), float(inputs["exit_diameter"][0])
+        mr, pc, mdot, d_e = self._read(inputs)
         vals = self._values(self._combustion(mr, pc), pc, mdot, d_e)
         for (name, _, _), v in zip(_OUTPUTS, vals):
-            outputs[name] = v
-        outputs["mass_flow"] = self.options["engine"].count * mdot
-        outputs["quality_factor"] = self.options["engine"].thrust_quality_factor
+            outputs[self._out_names[name]] = v
+        outputs[self._out_names["mass_flow"]] = self.options["engine"].count * mdot
+        outputs[self._out_names["quality_factor"]] = self.options["engine"].thrust_quality_factor
 
     def compute_partials(self, inputs, partials):
-        mr, pc = float(inputs["mixture_ratio"][0]), float(inputs["chamber_pressure"][0])
-        mdot, d_e = float(inputs["mass_flow_per_engine"][0]), float(inputs["exit_diameter"][0])
+        mr, pc, mdot, d_e = self._read(inputs)
         thermo = self._combustion(mr, pc)
         # CEA black box: central differences of (Tc, M, gamma) in O/F and pc.
         h_mr, h_pc = _FD_REL_STEP * mr, _FD_REL_STEP * pc
@@ -112,4 +128,4 @@ class PropulsionComp(om.ExplicitComponent):
         every = list(columns)
         for i, (name, _, _) in enumerate(_OUTPUTS):
             for wrt in _WRT.get(name, every):
-                partials[name, wrt] = columns[wrt][i]
+                partials[self._out_names[name], self._in_names[wrt]] = columns[wrt][i]

@@ -26,30 +26,51 @@ import math
 
 import openmdao.api as om
 
+from .. import names
 from ..trajectory.states import StageThrust, StagingState
-from ..trajectory.upper_stage import GUIDANCE_MODES, UpperStageInputs, simulate_upper_stage
+from ..trajectory.upper_stage import GUIDANCE_MODES, UpperStageInputs, simulate_upper_stage, target_inclination
+from .case_io import add_case_input
 
-# input name -> (units, default, FD step in those units)
+# input -> (units, default, FD step in those units); case keys are added by their key
 _SCALARS = {
-    "staging_time": ("s", 170.0, None),  # only offsets the history: no partials
-    "staging_altitude": ("m", 80e3, 1.0),
-    "staging_velocity": ("m/s", 1768.3, 0.01),
-    "staging_flight_path_angle": ("rad", math.radians(79.0), 1e-5),
-    "staging_downrange": ("m", 25e3, 10.0),
-    "dry_mass": ("kg", 308.0, 0.01),
-    "propellant_mass": ("kg", 6000.0, 0.05),
-    "payload_mass": ("kg", 250.0, 0.01),
-    "thrust_vac": ("N", 39.8e3, 0.5),
-    "mass_flow": ("kg/s", 12.0, 1e-4),
-    "latitude": ("rad", math.radians(44.0), 1e-5),
-    "orbit_altitude": ("m", 600e3, 5.0),
-    "orbit_inclination": ("rad", math.radians(97.8), 1e-5),
+    "staging:time": ("s", 170.0, None),  # only offsets the history: no partials
+    "staging:altitude": ("m", 80e3, 1.0),
+    "staging:velocity": ("m/s", 1768.3, 0.01),
+    "staging:flight_path_angle": ("rad", math.radians(79.0), 1e-5),
+    "staging:downrange": ("m", 25e3, 10.0),
+    "upper_stage:dry_mass": ("kg", 308.0, 0.01),
+    "upper_stage.propellant_mass_kg": ("kg", 6000.0, 0.05),
+    "mission.payload_mass_kg": ("kg", 250.0, 0.01),
+    "upper_stage:thrust_vac": ("N", 39.8e3, 0.5),
+    "upper_stage:mass_flow": ("kg/s", 12.0, 1e-4),
+    "mission.launch_site.latitude_deg": ("rad", math.radians(44.0), 1e-5),
+    "mission.orbit_altitude_km": ("m", 600e3, 5.0),
+    "mission.orbit_inclination_deg": ("rad", math.radians(97.8), 1e-5),
 }
-_ARRAYS = {"steering_aoa": ("rad", 1e-5), "steering_duration": ("s", 1e-3),
-           "steering_end_gamma": ("rad", 1e-5)}
-_FD_OUTPUTS = ["propellant_remaining", "apogee_altitude", "perigee_altitude", "delta_v_flight",
-               "gravity_loss", "steering_loss", "delta_v_total", "min_altitude",
-               "cutoff_flight_path_angle", "coast_floor_margin"]
+_STEERING = "upper_stage.steering[i]."
+_ARRAYS = {_STEERING + "aoa_deg": ("rad", 1e-5), _STEERING + "duration_s": ("s", 1e-3),
+           _STEERING + "end_flight_path_angle_deg": ("rad", 1e-5)}
+# outputs: summary keys (tsto_mdo.names) of the upper stage
+_FD_OUTPUTS = ["upper_stage:propellant_remaining", "upper_stage:orbit:apogee_altitude",
+               "upper_stage:orbit:perigee_altitude", "upper_stage:delta_v:flight_velocity",
+               "upper_stage:delta_v:gravity_loss", "upper_stage:delta_v:steering_loss",
+               "upper_stage:delta_v:total", "upper_stage:min_altitude",
+               "upper_stage:cutoff_flight_path_angle", "upper_stage:coast_floor_margin"]
+_MASSES = ("upper_stage:dry_mass", "upper_stage:propellant_mass", "mission:payload_mass")
+PMF = "upper_stage:propellant_mass_fraction_traj"  # the mass model's own is upper_stage:propellant_mass_fraction
+_VALUE_RULES = {
+    # "sso" -> the sun-synchronous inclination (Eq. 3.20-3.21), in the key's degrees
+    "mission.orbit_inclination_deg": lambda c: math.degrees(target_inclination(c.mission)),
+    # "none" (the step ends on its duration only) -> 0, unused
+    _STEERING + "end_flight_path_angle_deg": lambda c: [
+        0.0 if s.end_flight_path_angle_deg == "none" else s.end_flight_path_angle_deg
+        for s in c.upper_stage.steering] or [0.0],
+}
+
+
+def _name(key: str) -> str:
+    """Variable name of an input above: a case key's derived name, else itself."""
+    return names.variable(key) if "." in key else key
 
 
 class UpperStageTrajectory(om.ExplicitComponent):
@@ -74,66 +95,70 @@ class UpperStageTrajectory(om.ExplicitComponent):
         if len(self.options["end_on_gamma"]) not in (0, n):
             raise ValueError(f"{self.msginfo}: end_on_gamma has {len(self.options['end_on_gamma'])} "
                              f"entries for {n} steering steps (give one per step, or none)")
-        for name, (units, default, _) in _SCALARS.items():
-            self.add_input(name, default, units=units)
+        for key, (units, default, _) in _SCALARS.items():
+            if "." in key:
+                add_case_input(self, key, default, units=units, value=_VALUE_RULES.get(key))
+            else:
+                self.add_input(key, default, units=units)
         # at least one entry so the variables exist; only the first n_steps are flown
-        self.add_input("steering_aoa", 0.0, units="rad", shape=max(n, 1),
+        add_case_input(self, _STEERING + "aoa_deg", 0.0, units="rad", shape=max(n, 1),
                        desc="angle of attack of each steering step")
-        self.add_input("steering_duration", 0.0, units="s", shape=max(n, 1),
+        add_case_input(self, _STEERING + "duration_s", 0.0, units="s", shape=max(n, 1),
                        desc="duration of each steering step, flown from staging")
-        self.add_input("steering_end_gamma", 0.0, units="rad", shape=max(n, 1),
+        add_case_input(self, _STEERING + "end_flight_path_angle_deg", 0.0, units="rad", shape=max(n, 1),
+                       value=_VALUE_RULES[_STEERING + "end_flight_path_angle_deg"],
                        desc="flight-path angle ending a step early (steps flagged in end_on_gamma)")
-        self.add_output("propellant_remaining", 0.0, units="kg",
+        u = "upper_stage:"
+        self.add_output(u + "propellant_remaining", 0.0, units="kg",
                         desc="propellant left in orbit; negative = deficit (virtual propellant)")
-        self.add_output("propellant_mass_fraction", 0.9, units=None,
-                        desc="propellant / (propellant + dry + payload)")
-        self.add_output("apogee_altitude", 600e3, units="m", desc="orbit achieved")
-        self.add_output("perigee_altitude", 600e3, units="m", desc="orbit achieved")
-        self.add_output("inclination", 1.7, units="rad")
-        self.add_output("reached", 0.0, units=None, desc="1.0 if the orbit is reached, else 0.0")
-        self.add_output("delta_v_flight", 0.0, units="m/s", desc="inertial speed gain")
-        self.add_output("gravity_loss", 0.0, units="m/s")
-        self.add_output("steering_loss", 0.0, units="m/s")
-        self.add_output("delta_v_total", 0.0, units="m/s", desc="Tsiolkovsky, Eq. 3.15")
-        self.add_output("min_altitude", 100e3, units="m", ref=1e5,
+        self.add_output(PMF, 0.9, units=None, desc="propellant / (propellant + dry + payload)")
+        self.add_output(u + "orbit:apogee_altitude", 600e3, units="m", desc="orbit achieved")
+        self.add_output(u + "orbit:perigee_altitude", 600e3, units="m", desc="orbit achieved")
+        self.add_output(u + "orbit:inclination", 1.7, units="rad")
+        self.add_output(u + "orbit:reached", 0.0, units=None, desc="1.0 if the orbit is reached, else 0.0")
+        self.add_output(u + "delta_v:flight_velocity", 0.0, units="m/s", desc="inertial speed gain")
+        self.add_output(u + "delta_v:gravity_loss", 0.0, units="m/s")
+        self.add_output(u + "delta_v:steering_loss", 0.0, units="m/s")
+        self.add_output(u + "delta_v:total", 0.0, units="m/s", desc="Tsiolkovsky, Eq. 3.15")
+        self.add_output(u + "min_altitude", 100e3, units="m", ref=1e5,
                         desc="lowest altitude of the coast to apogee (below the coast floor the analysis fails)")
-        self.add_output("cutoff_flight_path_angle", 0.1, units="rad",
+        self.add_output(u + "cutoff_flight_path_angle", 0.1, units="rad",
                         desc="flight-path angle at the end of burn 1; >= 0 keeps the coast above the floor")
-        self.add_output("coast_floor_margin", 20e3, units="m", ref=1e4,
+        self.add_output(u + "coast_floor_margin", 20e3, units="m", ref=1e4,
                         desc="lowest coast altitude minus the coast floor; < 0 only in guidance 'optimal' "
                              "when no steering keeps the coast above the floor")
 
     def setup_partials(self):
-        for name, (_, _, step) in _SCALARS.items():
+        for key, (_, _, step) in _SCALARS.items():
             if step is not None:
-                self.declare_partials(_FD_OUTPUTS, name, method="fd", form="central", step=step,
+                self.declare_partials(_FD_OUTPUTS, _name(key), method="fd", form="central", step=step,
                                       step_calc="abs")
-        for name, (_, step) in _ARRAYS.items():
+        for key, (_, step) in _ARRAYS.items():
             if self.options["n_steps"] == 0:
                 break  # no steps flown (e.g. guidance "optimal"): no dependence
-            if name == "steering_end_gamma" and not any(self.options["end_on_gamma"]):
+            if key.endswith("end_flight_path_angle_deg") and not any(self.options["end_on_gamma"]):
                 continue  # not flown: no dependence
-            self.declare_partials(_FD_OUTPUTS, name, method="fd", form="central", step=step,
+            self.declare_partials(_FD_OUTPUTS, names.variable(key), method="fd", form="central", step=step,
                                   step_calc="abs")
-        self.declare_partials("propellant_mass_fraction", ["dry_mass", "propellant_mass", "payload_mass"])
+        self.declare_partials(PMF, list(_MASSES))
 
     def _upper_stage_inputs(self, inputs) -> UpperStageInputs:
         n = self.options["n_steps"]
         f = lambda k: float(inputs[k][0])  # noqa: E731
-        staging = StagingState(time=f("staging_time"), altitude=f("staging_altitude"),
-                               velocity=f("staging_velocity"),
-                               flight_path_angle=f("staging_flight_path_angle"),
-                               downrange=f("staging_downrange"))
-        thrust = StageThrust(thrust_vac=f("thrust_vac"), mass_flow=f("mass_flow"),
+        staging = StagingState(time=f("staging:time"), altitude=f("staging:altitude"),
+                               velocity=f("staging:velocity"),
+                               flight_path_angle=f("staging:flight_path_angle"),
+                               downrange=f("staging:downrange"))
+        thrust = StageThrust(thrust_vac=f("upper_stage:thrust_vac"), mass_flow=f("upper_stage:mass_flow"),
                              exit_area=self.options["exit_area"], quality_factor=1.0)
         try:
             return UpperStageInputs(
-                dry_mass=f("dry_mass"), propellant_mass=f("propellant_mass"),
-                payload_mass=f("payload_mass"), thrust=thrust, staging=staging,
-                orbit_altitude=f("orbit_altitude"), orbit_inclination=f("orbit_inclination"),
-                launch_latitude=f("latitude"),
-                steering_aoa=tuple(float(a) for a in inputs["steering_aoa"][:n]),
-                steering_duration=tuple(float(d) for d in inputs["steering_duration"][:n]),
+                dry_mass=f("upper_stage:dry_mass"), propellant_mass=f("upper_stage:propellant_mass"),
+                payload_mass=f("mission:payload_mass"), thrust=thrust, staging=staging,
+                orbit_altitude=f("mission:orbit_altitude"), orbit_inclination=f("mission:orbit_inclination"),
+                launch_latitude=f("mission:launch_site:latitude"),
+                steering_aoa=tuple(float(a) for a in inputs["upper_stage:steering:aoa"][:n]),
+                steering_duration=tuple(float(d) for d in inputs["upper_stage:steering:duration"][:n]),
                 steering_end_gamma=self._end_gamma(inputs),
                 northbound=self.options["northbound"],
                 coast_floor_altitude=self.options["coast_floor_altitude"],
@@ -146,7 +171,7 @@ class UpperStageTrajectory(om.ExplicitComponent):
         if not any(flags):
             return ()
         return tuple(float(g) if on else math.nan
-                     for g, on in zip(inputs["steering_end_gamma"][:n], flags))
+                     for g, on in zip(inputs["upper_stage:steering:end_flight_path_angle"][:n], flags))
 
     def compute(self, inputs, outputs):
         res = simulate_upper_stage(self._upper_stage_inputs(inputs), keep_history=not self.under_approx,
@@ -155,23 +180,24 @@ class UpperStageTrajectory(om.ExplicitComponent):
             self.result = res
             self._warm = res.guidance_warm_start  # None for steps and dymos
         b = res.budget
-        outputs["propellant_remaining"] = res.propellant_remaining
-        outputs["propellant_mass_fraction"] = res.propellant_mass_fraction
-        outputs["apogee_altitude"] = res.apogee_altitude
-        outputs["perigee_altitude"] = res.perigee_altitude
-        outputs["inclination"] = res.inclination
-        outputs["reached"] = 1.0 if res.reached else 0.0
-        outputs["delta_v_flight"] = b.flight_velocity
-        outputs["gravity_loss"] = b.gravity_loss
-        outputs["steering_loss"] = b.steering_loss
-        outputs["delta_v_total"] = b.total
-        outputs["min_altitude"] = res.min_altitude
-        outputs["cutoff_flight_path_angle"] = res.cutoff_flight_path_angle
-        outputs["coast_floor_margin"] = res.coast_floor_margin
+        u = "upper_stage:"
+        outputs[u + "propellant_remaining"] = res.propellant_remaining
+        outputs[PMF] = res.propellant_mass_fraction
+        outputs[u + "orbit:apogee_altitude"] = res.apogee_altitude
+        outputs[u + "orbit:perigee_altitude"] = res.perigee_altitude
+        outputs[u + "orbit:inclination"] = res.inclination
+        outputs[u + "orbit:reached"] = 1.0 if res.reached else 0.0
+        outputs[u + "delta_v:flight_velocity"] = b.flight_velocity
+        outputs[u + "delta_v:gravity_loss"] = b.gravity_loss
+        outputs[u + "delta_v:steering_loss"] = b.steering_loss
+        outputs[u + "delta_v:total"] = b.total
+        outputs[u + "min_altitude"] = res.min_altitude
+        outputs[u + "cutoff_flight_path_angle"] = res.cutoff_flight_path_angle
+        outputs[u + "coast_floor_margin"] = res.coast_floor_margin
 
     def compute_partials(self, inputs, partials):
-        md, mp, ml = (float(inputs[k][0]) for k in ("dry_mass", "propellant_mass", "payload_mass"))
+        md, mp, ml = (float(inputs[k][0]) for k in _MASSES)
         m0 = md + mp + ml
-        partials["propellant_mass_fraction", "propellant_mass"] = (md + ml) / m0 ** 2
-        partials["propellant_mass_fraction", "dry_mass"] = -mp / m0 ** 2
-        partials["propellant_mass_fraction", "payload_mass"] = -mp / m0 ** 2
+        partials[PMF, _MASSES[1]] = (md + ml) / m0 ** 2
+        partials[PMF, _MASSES[0]] = -mp / m0 ** 2
+        partials[PMF, _MASSES[2]] = -mp / m0 ** 2

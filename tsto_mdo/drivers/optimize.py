@@ -145,7 +145,7 @@ def build_optimization_problem(config: CaseConfig, recorder_path: str | Path | N
         if path.startswith("upper_stage:steering_") and index >= len(steps):
             raise CaseError(f"optimize.design_variables '{dv.name}': the case has only "
                             f"{len(steps)} upper_stage.steering steps")
-        if path == "upper_stage:steering_end_gamma" and steps[index].end_flight_path_angle_deg == "none":
+        if path == "upper_stage:steering:end_flight_path_angle" and steps[index].end_flight_path_angle_deg == "none":
             raise CaseError(f"optimize.design_variables '{dv.name}': upper_stage.steering[{index}] "
                             "has no end_flight_path_angle_deg; give it a starting value in the case")
         if dv.lower >= dv.upper:

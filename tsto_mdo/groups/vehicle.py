@@ -5,13 +5,13 @@ contains the dry mass they produce (Fig. 2.6). The ``mass_loop`` subgroup holds
 ``FirstStageMass`` and ``TakeoffMass`` and closes this cycle with the nonlinear
 solver the case names (``[solver]``: NonlinearBlockGS or Newton), not a Python loop.
 
-Promoted names (all SI with units): inputs ``first_stage:propellant_mass``,
-``upper_stage:propellant_mass``, ``payload_mass``, ``{stage}:mixture_ratio``,
-``{stage}:chamber_pressure``, ``{stage}:mass_flow_per_engine``, ``{stage}:exit_diameter``,
-``wing:*`` panel arrays, ``vertical_tail:*``, ``fuselage:diameter``, ``structure:*``,
-``uncertainty:*``; outputs ``{stage}:thrust_vac`` ... ``{stage}:mass:<Table 2.1 row>``,
-``{stage}:dry_mass``, ``{stage}:total_mass``, ``{stage}:propellant_mass_fraction``,
-``fuselage:length``, ``upper_stage:length``, ``wing:area`` ...
+Variable names follow tsto_mdo.names: an input the case sets is named by its case key
+(``first_stage.wing.panels[i].span_m`` -> ``first_stage:wing:panels:span``), its default
+set from the case by :func:`~tsto_mdo.components.case_io.set_case_input_defaults`; an
+output the summary reports is named by its summary key (``first_stage.dry_mass_kg`` ->
+``first_stage:dry_mass``, ``first_stage.mass_breakdown_kg.wing`` ->
+``first_stage:mass_breakdown:wing``); intermediate outputs follow the same pattern
+(``first_stage:wing_mac``, ``first_stage:fuselage_nose_length``).
 """
 from __future__ import annotations
 
@@ -20,7 +20,9 @@ import math
 import numpy as np
 import openmdao.api as om
 
+from .. import names
 from ..case import CaseConfig, CaseError
+from ..components.case_io import set_case_input_defaults
 from ..components.geometry import GeometryComp
 from ..components.mass import FirstStageMass, TakeoffMass, UpperStageMass
 from ..components.planform import PlanformComp
@@ -32,9 +34,6 @@ from ..trajectory.first_stage import FirstStageInputs
 from ..trajectory.states import StageThrust
 
 STAGES = ("first_stage", "upper_stage")
-_PROPULSION_IO = ("mixture_ratio", "chamber_pressure", "mass_flow_per_engine", "exit_diameter",
-                  "thrust_vac", "thrust_sl", "isp_vac", "isp_sl", "mass_flow", "exit_area", "throat_area",
-                  "expansion_ratio", "exit_pressure", "quality_factor")
 
 
 class Vehicle(om.Group):
@@ -47,8 +46,7 @@ class Vehicle(om.Group):
         c = self.options["config"]
         for st in STAGES:
             engine = getattr(c, st).engine
-            self.add_subsystem(f"{st}_propulsion", PropulsionComp(engine=engine),
-                               promotes=[(name, f"{st}:{name}") for name in _PROPULSION_IO])
+            self.add_subsystem(f"{st}_propulsion", PropulsionComp(engine=engine, stage=st), promotes=["*"])
         self.add_subsystem("planform", PlanformComp(n_panels=len(c.first_stage.wing.panels)), promotes=["*"])
         self.add_subsystem("geometry", GeometryComp(config=c), promotes=["*"])
         self.add_subsystem("upper_stage_mass", UpperStageMass(config=c), promotes=["*"])
@@ -73,11 +71,9 @@ class Vehicle(om.Group):
                                                         err_on_non_converge=True, **tol)
             # derivatives through the cycle need a converged linear solve, not one pass
             loop.linear_solver = om.DirectSolver()
-        self._set_defaults(c)
 
-    def _set_defaults(self, c: CaseConfig):
-        for name, value, units in vehicle_input_defaults(c):
-            self.set_input_defaults(name, value, units=units)
+    def configure(self):
+        set_case_input_defaults(self, self.options["config"])  # every case input, from the case
 
 
 class MassLoop(om.Group):
@@ -101,50 +97,6 @@ class MassLoop(om.Group):
         # (the inputs by the take-off component's own names: the mass component shares them)
         outputs["first_stage:total_mass"] = (1.2 * inputs["takeoff_mass.first_stage:propellant_mass"]
                                              + inputs["takeoff_mass.upper_stage:total_mass"])
-
-
-def vehicle_input_defaults(c: CaseConfig) -> list[tuple[str, object, str | None]]:
-    """(promoted input, value, units) of every Vehicle input the case sets.
-
-    A parent group that shares an input (e.g. the aerodynamics reading the wing panels)
-    sets the same defaults at its level.
-    """
-    out: list[tuple[str, object, str | None]] = []
-    d = lambda name, value, units=None: out.append((name, value, units))  # noqa: E731
-    fs, us = c.first_stage, c.upper_stage
-    for st, cfg in (("first_stage", fs), ("upper_stage", us)):
-        e = cfg.engine
-        d(f"{st}:propellant_mass", cfg.propellant_mass_kg, units="kg")
-        d(f"{st}:mixture_ratio", e.mixture_ratio)
-        d(f"{st}:chamber_pressure", e.chamber_pressure_MPa * 1e6, units="Pa")
-        d(f"{st}:mass_flow_per_engine", e.mass_flow_kg_s, units="kg/s")
-        d(f"{st}:exit_diameter", e.exit_diameter_m, units="m")
-    panels = fs.wing.panels
-    arr = lambda name: np.array([getattr(p, name) for p in panels], float)  # noqa: E731
-    d("wing:panels:root_chord", arr("root_chord_m"), units="m")
-    d("wing:panels:tip_chord", arr("tip_chord_m"), units="m")
-    d("wing:panels:span", arr("span_m"), units="m")
-    d("wing:panels:le_sweep", arr("le_sweep_deg"), units="deg")
-    d("wing:panels:thickness_to_chord", arr("thickness_to_chord"))
-    d("wing:panels:le_radius_to_chord", arr("le_radius_to_chord"))
-    vt = fs.vertical_tail
-    d("vertical_tail:root_chord", vt.root_chord_m, units="m")
-    d("vertical_tail:tip_chord", vt.tip_chord_m, units="m")
-    d("vertical_tail:span", vt.span_m, units="m")
-    d("vertical_tail:le_sweep", vt.le_sweep_deg, units="deg")
-    d("fuselage:diameter", fs.fuselage.diameter_m, units="m")
-    d("fuselage:wing_position_to_base", fs.fuselage.wing_position_to_base_m, units="m")
-    if us.diameter_m > 0.0:
-        d("upper_stage:diameter", us.diameter_m, units="m")
-    d("upper_stage:payload_length", us.payload_length_m, units="m")
-    d("payload_mass", c.mission.payload_mass_kg, units="kg")
-    st = fs.structure
-    d("structure:ultimate_load_factor", st.ultimate_load_factor)
-    d("structure:dive_dynamic_pressure", st.dive_dynamic_pressure_kPa * 1e3, units="Pa")
-    d("structure:max_mach_sea_level", st.max_mach_sea_level)
-    d("uncertainty:first_stage_dry_mass", c.uncertainty.first_stage_dry_mass)
-    d("uncertainty:upper_stage_dry_mass", c.uncertainty.upper_stage_dry_mass)
-    return out
 
 
 def mass_loop_convergence(prob: om.Problem, path: str = "") -> dict:
@@ -180,7 +132,7 @@ def mass_loop_divergence(prob: om.Problem, path: str = "", iterations: int = 3) 
     loop = vehicle._get_subsystem("mass_loop") or vehicle._get_subsystem("vehicle.mass_loop")
     pre = f"{path}." if path else ""
     get = lambda name: float(prob.get_val(f"{pre}{name}", units="kg")[0])  # noqa: E731
-    rows = [f"first_stage:mass:{r}" for r in FIRST_STAGE_ROWS]
+    rows = [f"first_stage:mass_breakdown:{r}" for r in FIRST_STAGE_ROWS]
     solver = loop.nonlinear_solver
     saved = (solver.options["maxiter"], solver.options["err_on_non_converge"])
     solver.options["maxiter"], solver.options["err_on_non_converge"] = 1, False
@@ -201,8 +153,8 @@ def mass_loop_divergence(prob: om.Problem, path: str = "", iterations: int = 3) 
     top = max(growth, key=lambda r: abs(growth[r]))
     share = growth[top] / sum(growth.values()) if sum(growth.values()) else 1.0
     gain = steps[-1] / steps[-2] if steps[-2] else math.inf
-    length = float(prob.get_val(f"{pre}fuselage:length", units="m")[0])
-    diameter = float(prob.get_val(f"{pre}fuselage:diameter", units="m")[0])
+    length = float(prob.get_val(f"{pre}first_stage:fuselage_length", units="m")[0])
+    diameter = float(prob.get_val(f"{pre}first_stage:fuselage:diameter", units="m")[0])
     what = "diverges" if gain >= 1.0 else "converges slowly"
     return (f"the mass loop {what}: each iteration adds {steps[-1] / w[-1]:.1%} to the take-off mass "
             f"(now {w[-1]:.4g} kg; gain {gain:.3f} per iteration), {share:.0%} of it in the first-stage "
@@ -224,7 +176,7 @@ def build_vehicle_problem(config: CaseConfig) -> om.Problem:
 def vehicle_body_shape(prob: om.Problem, path: str = "", n: int = 81) -> BodyShape:
     """Fuselage :class:`BodyShape` of a run vehicle model (for friction, wave and base drag)."""
     pre = f"{path}." if path else ""
-    g = lambda name: float(prob.get_val(f"{pre}fuselage:{name}")[0])  # noqa: E731
+    g = lambda name: float(prob.get_val(f"{pre}first_stage:fuselage_{name}")[0])  # noqa: E731
     return body_shape(g("length"), g("nose_length"), g("section_area"), g("section_perimeter"), n)
 
 
@@ -237,15 +189,15 @@ class VehicleAero(om.Group):
         self.options.declare("config", types=CaseConfig)
 
     def setup(self):
-        from ..components.aero import AERO_INPUT_PROMOTES, AERO_OUTPUT_PROMOTES, Aerodynamics
+        from ..components.aero import Aerodynamics
         c = self.options["config"]
         require_aero_backend(c)
         self.add_subsystem("vehicle", Vehicle(config=c), promotes=["*"])
         self.add_subsystem("aero", Aerodynamics(config_aero=c.aero, uncertainty=c.uncertainty,
-                                                n_panels=len(c.first_stage.wing.panels)),
-                           promotes_inputs=AERO_INPUT_PROMOTES, promotes_outputs=AERO_OUTPUT_PROMOTES)
-        for name, value, units in vehicle_input_defaults(c) + aero_only_input_defaults(c):
-            self.set_input_defaults(name, value, units=units)
+                                                n_panels=len(c.first_stage.wing.panels)), promotes=["*"])
+
+    def configure(self):
+        set_case_input_defaults(self, self.options["config"])
 
 
 def require_aero_backend(c: CaseConfig) -> None:
@@ -255,13 +207,6 @@ def require_aero_backend(c: CaseConfig) -> None:
     reason = backend_unavailable(c.aero.backend)
     if reason:
         raise CaseError(f"aero.backend = {c.aero.backend!r}: {reason}")
-
-
-def aero_only_input_defaults(c: CaseConfig) -> list[tuple[str, object, str | None]]:
-    """(promoted input, value, units) of the aerodynamics inputs the Vehicle group does not have."""
-    return [("wing:panels:max_thickness_location",
-             np.array([p.max_thickness_location for p in c.first_stage.wing.panels]), None),
-            ("vertical_tail:thickness_to_chord", c.first_stage.vertical_tail.thickness_to_chord, None)]
 
 
 def vehicle_and_aero_table(config: CaseConfig):
@@ -276,6 +221,16 @@ def vehicle_and_aero_table(config: CaseConfig):
     return prob, prob.model.aero.last_table
 
 
+# the vehicle keys of Contract 2 (DESIGN.md) per stage and of one stage only; each is read
+# from the model variable its key names (tsto_mdo.names)
+_STAGE_KEYS = ("total_mass_kg", "dry_mass_kg", "propellant_mass_kg", "propellant_mass_fraction",
+               "thrust_vac_kN", "thrust_sl_kN", "isp_vac_s", "isp_sl_s", "mass_flow_kg_s", "engine_length_m")
+_FIRST_STAGE_KEYS = ("fuselage_length_m", "fuselage_diameter_m", "fuselage_height_m", "fuselage_wetted_area_m2",
+                     "fuselage_volume_m3", "fuselage_base_area_m2", "wing_area_m2", "wing_span_m",
+                     "wing_aspect_ratio")
+_UPPER_STAGE_KEYS = ("payload_mass_kg", "length_m", "diameter_m")
+
+
 def vehicle_summary(prob: om.Problem, config: CaseConfig, path: str = "") -> dict:
     """The vehicle keys of Contract 2 (DESIGN.md) from a run vehicle model, nested dicts.
 
@@ -285,40 +240,13 @@ def vehicle_summary(prob: om.Problem, config: CaseConfig, path: str = "") -> dic
     propellant mass fractions (fractions, not percent); ``mass_loop``: solver iterations
     and residual.
     """
-    pre = f"{path}." if path else ""
-    val = lambda name, units=None: float(prob.get_val(f"{pre}{name}", units=units)[0])  # noqa: E731
-
-    def stage(st, rows):
-        return {
-            "total_mass_kg": val(f"{st}:total_mass", "kg"),
-            "dry_mass_kg": val(f"{st}:dry_mass", "kg"),
-            "propellant_mass_kg": val(f"{st}:propellant_mass", "kg"),
-            "propellant_mass_fraction": val(f"{st}:propellant_mass_fraction"),
-            "thrust_vac_kN": val(f"{st}:thrust_vac", "kN"),
-            "thrust_sl_kN": val(f"{st}:thrust_sl", "kN"),
-            "isp_vac_s": val(f"{st}:isp_vac", "s"),
-            "isp_sl_s": val(f"{st}:isp_sl", "s"),
-            "mass_flow_kg_s": val(f"{st}:mass_flow", "kg/s"),
-            "engine_length_m": val(f"{st}:engine_length", "m"),
-            "mass_breakdown_kg": {row: val(f"{st}:mass:{row}", "kg") for row in rows},
-        }
-
-    fs = stage("first_stage", FIRST_STAGE_ROWS)
-    fs.update({
-        "fuselage_length_m": val("fuselage:length", "m"),
-        "fuselage_diameter_m": val("fuselage:diameter", "m"),
-        "fuselage_height_m": val("fuselage:height", "m"),
-        "fuselage_layout": config.first_stage.fuselage.layout,
-        "fuselage_wetted_area_m2": val("fuselage:wetted_area", "m**2"),
-        "fuselage_volume_m3": val("fuselage:volume", "m**3"),
-        "fuselage_base_area_m2": val("fuselage:base_area", "m**2"),
-        "wing_area_m2": val("wing:area", "m**2"),
-        "wing_span_m": val("wing:span", "m"),
-        "wing_aspect_ratio": val("wing:aspect_ratio"),
-    })
-    us = stage("upper_stage", UPPER_STAGE_ROWS)
-    us.update({"payload_mass_kg": val("payload_mass", "kg"), "length_m": val("upper_stage:length", "m"),
-               "diameter_m": val("upper_stage:body_diameter", "m")})
+    keys = [f"{st}.{k}" for st in STAGES for k in _STAGE_KEYS]
+    keys += [f"first_stage.mass_breakdown_kg.{row}" for row in FIRST_STAGE_ROWS]
+    keys += [f"upper_stage.mass_breakdown_kg.{row}" for row in UPPER_STAGE_ROWS]
+    keys += [f"first_stage.{k}" for k in _FIRST_STAGE_KEYS] + [f"upper_stage.{k}" for k in _UPPER_STAGE_KEYS]
+    out = names.nest({k: names.read(prob, k, path) for k in keys})
+    fs, us = out["first_stage"], out["upper_stage"]
+    fs["fuselage_layout"] = config.first_stage.fuselage.layout
     return {"case": config.case.name, "first_stage": fs, "upper_stage": us,
             "mass_loop": mass_loop_convergence(prob, path)}
 
@@ -335,7 +263,7 @@ def first_stage_inputs_from_case(config: CaseConfig, **overrides) -> FirstStageI
     kw = dict(dry_mass=val("first_stage:dry_mass", "kg"),
               propellant_mass=val("first_stage:propellant_mass", "kg"),
               upper_stage_mass=val("upper_stage:total_mass", "kg"), thrust=thrust, aero=table,
-              nose_radius=val("wing:le_radius", "m"), s_ref=table.s_ref,
+              nose_radius=val("first_stage:wing_le_radius", "m"), s_ref=table.s_ref,
               launch_elevation=config.mission.launch_site.elevation_m, settings=config.trajectory)
     kw.update(overrides)
     return FirstStageInputs(**kw)
