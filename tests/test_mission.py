@@ -105,7 +105,7 @@ def test_dive_pressure_coupled_to_trajectory():
     prob = build_mission_problem(c)
     prob.run_model()
     q_l = prob.get_val("first_stage:structure:dive_dynamic_pressure", units="kPa")[0]
-    q_max = prob.model.first_stage_flight.first_stage_trajectory.last_result.ret["max_dynamic_pressure_kPa"]
+    q_max = prob.model.first_stage_flight.first_stage_trajectory.last_run.ret["max_dynamic_pressure_kPa"]
     assert q_l == pytest.approx(q_max, rel=1e-4)
     # a larger q_L than the uncoupled 22.3 kPa makes the fuselage heavier (Eq. 2.30)
     assert q_l > 22.3

@@ -25,7 +25,7 @@ def offset_case():
 def test_mission_tables_are_tsto_aeros(offset_case):
     prob = build_mission_problem(offset_case)
     prob.run_model()
-    mission = prob.model.first_stage_flight.aero.last_table
+    mission = prob.model.first_stage_flight.aero.last_run
     aero, _summary, _report = aero_for_case(offset_case)
     np.testing.assert_array_equal(mission.cl, aero.cl)
     np.testing.assert_array_equal(mission.cd, aero.cd)

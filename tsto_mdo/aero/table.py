@@ -61,6 +61,19 @@ class AeroTable:
         """Per Mach of the grid: (alpha [deg] of max L/D, max L/D), positive alpha only."""
         return max_lift_to_drag(self.alpha_deg, self.cl, self.cd)
 
+    def summary_figures(self) -> dict[str, float]:
+        """The Contract 2 ``aero`` figures (summary keys under ``aero.``, tsto_mdo.names)."""
+        alpha_opt, ld_max = self.max_lift_to_drag()
+        sub = self.mach < 1.0
+        k_sub = int(np.argmax(np.where(sub, ld_max, -np.inf)))
+        return {
+            "max_lift_to_drag_subsonic": float(ld_max[k_sub]),
+            "max_lift_to_drag_subsonic_mach": float(self.mach[k_sub]),
+            "max_lift_to_drag_mach_0_3": float(np.interp(0.3, self.mach, ld_max)),
+            "alpha_max_lift_to_drag_mach_0_3_deg": float(np.interp(0.3, self.mach, alpha_opt)),
+            "reference_area_m2": float(self.s_ref),
+        }
+
     def alpha_max_ld(self, mach):
         """Alpha [deg] of maximum L/D at any Mach (linear in Mach between grid rows)."""
         alpha, _ = self.max_lift_to_drag()

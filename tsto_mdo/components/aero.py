@@ -3,7 +3,7 @@
 ``Aerodynamics`` takes the planform panels, vertical tail and fuselage figures (the
 vehicle model's outputs, with units) and gives CL(M, alpha), CD(M, alpha), the zero-lift
 drag per Mach and the maximum L/D and its alpha per Mach; the assembled
-:class:`~tsto_mdo.aero.table.AeroTable` of the last evaluation is kept as ``last_table``
+:class:`~tsto_mdo.aero.table.AeroTable` of the last evaluation is kept as ``last_run``
 for reporting (not as a discrete output: Newton solvers refuse groups holding those).
 
 One component rather than a subsonic/supersonic pair: the supersonic rows need the
@@ -21,11 +21,14 @@ import openmdao.api as om
 from ..aero.geometry import AeroGeometry
 from ..aero.tables import alpha_grid, build_aero_table, mach_grids
 from ..physics.geometry import body_shape
+from .. import names
 from .case_io import add_case_input
 
 W = "first_stage:wing:panels:"  # the case's panel arrays (tsto_mdo.names)
 VT = "first_stage:vertical_tail:"
 FUS = "first_stage:fuselage_"  # the geometry component's outputs
+AERO_FIGURES = ("max_lift_to_drag_subsonic", "max_lift_to_drag_subsonic_mach", "max_lift_to_drag_mach_0_3",
+                "alpha_max_lift_to_drag_mach_0_3_deg", "reference_area_m2")
 
 
 class Aerodynamics(om.ExplicitComponent):
@@ -36,7 +39,7 @@ class Aerodynamics(om.ExplicitComponent):
         self.options.declare("uncertainty", desc="tsto_mdo.case.Uncertainty")
         self.options.declare("n_panels", types=int, default=1)
         self.options.declare("fd_step", types=float, default=1e-6, desc="relative FD step")
-        self.last_table = None
+        self.last_run = None
 
     def setup(self):
         n = self.options["n_panels"]
@@ -66,12 +69,13 @@ class Aerodynamics(om.ExplicitComponent):
         self.add_output("aero:CD0", np.ones(n_m), desc="zero-lift drag per Mach (factors applied)")
         self.add_output("aero:max_lift_to_drag", np.ones(n_m))
         self.add_output("aero:alpha_max_lift_to_drag", np.ones(n_m), units="deg")
-        self.add_output("aero:max_lift_to_drag_subsonic", 1.0)
-        self.add_output("aero:s_ref", 40.0, units="m**2")
+        for key in AERO_FIGURES:  # the summary's figures of the table (AeroTable.summary_figures)
+            self.add_output(names.variable("aero." + key), 1.0, units=names.units(key))
         fd = dict(method="fd", step=self.options["fd_step"], step_calc="rel_avg")
         self.declare_partials(["aero:CL", "aero:CD", "aero:CD0", "aero:max_lift_to_drag",
-                               "aero:max_lift_to_drag_subsonic"], "*", **fd)
-        self.declare_partials("aero:s_ref", [W + "root_chord", W + "tip_chord", W + "span", W + "le_sweep"], **fd)
+                               "aero:max_lift_to_drag_subsonic", "aero:max_lift_to_drag_mach_0_3"], "*", **fd)
+        self.declare_partials("aero:reference_area", [W + "root_chord", W + "tip_chord", W + "span", W + "le_sweep"],
+                              **fd)
 
     def _geometry(self, inputs) -> AeroGeometry:
         body = body_shape(float(inputs[FUS + "length"][0]), float(inputs[FUS + "nose_length"][0]),
@@ -99,7 +103,7 @@ class Aerodynamics(om.ExplicitComponent):
         alpha, ld = table.max_lift_to_drag()
         outputs["aero:max_lift_to_drag"] = ld
         outputs["aero:alpha_max_lift_to_drag"] = alpha
-        outputs["aero:max_lift_to_drag_subsonic"] = float(np.max(ld[table.mach < 1.0]))
-        outputs["aero:s_ref"] = table.s_ref
+        for key, value in table.summary_figures().items():
+            outputs[names.variable("aero." + key)] = value
         if not self.under_approx:
-            self.last_table = table
+            self.last_run = table

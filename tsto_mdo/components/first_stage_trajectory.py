@@ -35,7 +35,7 @@ _RETURN = {
     "effective_gliding_range_km": 100.0, "downrange_at_landing_km": 100.0, "returns_to_runway": 1.0,
     "landing_ground_run_m": 100.0, "takeoff_ground_run_m": 100.0,
 }
-_BUDGET = ("flight_velocity", "gravity_loss", "aerodynamic_loss", "pressure_loss",
+_BUDGET = ("flight_velocity", "gravity_loss", "aerodynamic_loss", "pressure_loss", "other_loss",
            "steering_loss", "total")
 # the staging state: summary key of ``staging`` -> (attribute of the result, ref)
 _STAGING = {"time_s": ("time", 100.0), "altitude_km": ("altitude", 100.0), "velocity_m_s": ("velocity", 1e3),
@@ -58,7 +58,7 @@ class FirstStageTrajectoryComp(om.ExplicitComponent):
         self.options.declare("settings", types=Trajectory, default=Trajectory(),
                              desc="trajectory settings of the case (tsto_mdo.case.Trajectory)")
         self.options.declare("launch_elevation", types=float, default=0.0, desc="runway altitude [m]")
-        self.last_result = None
+        self.last_run = None
 
     def setup(self):
         nm, na = self.options["mach_grid"].size, self.options["alpha_grid_deg"].size
@@ -70,7 +70,7 @@ class FirstStageTrajectoryComp(om.ExplicitComponent):
         self.add_input("first_stage:mass_flow", 180.0, units="kg/s", desc="all engines")
         self.add_input("first_stage:exit_area", 0.6, units="m**2", desc="all engines")
         self.add_input("first_stage:quality_factor", 0.93, desc="zeta_F")
-        self.add_input("aero:s_ref", 40.7, units="m**2", desc="aero reference area")
+        self.add_input("aero:reference_area", 40.7, units="m**2", desc="aero reference area")
         self.add_input("first_stage:wing_le_radius", 0.04, units="m", desc="nose radius of Eq. 3.8")
         self.add_input("aero:CL", np.zeros((nm, na)), desc="CL(Mach, alpha)")
         self.add_input("aero:CD", np.full((nm, na), 0.05), desc="CD(Mach, alpha)")
@@ -100,7 +100,7 @@ class FirstStageTrajectoryComp(om.ExplicitComponent):
                                        pullup_extra_aoa_deg=x("trajectory:ascent:pullup_extra_aoa")))
         table = AeroTable(mach=o["mach_grid"], alpha_deg=o["alpha_grid_deg"],
                           cl=np.array(inputs["aero:CL"]), cd=np.array(inputs["aero:CD"]),
-                          s_ref=x("aero:s_ref"))
+                          s_ref=x("aero:reference_area"))
         thrust = StageThrust(thrust_vac=x("first_stage:thrust_vac"), mass_flow=x("first_stage:mass_flow"),
                              exit_area=x("first_stage:exit_area"), quality_factor=x("first_stage:quality_factor"))
         try:
@@ -113,7 +113,7 @@ class FirstStageTrajectoryComp(om.ExplicitComponent):
             raise om.AnalysisError(f"first-stage trajectory: bad input ({exc})") from None
         res = simulate_first_stage(inp)
         if not self.under_approx:
-            self.last_result = res
+            self.last_run = res
         for key, (attr, _ref) in _STAGING.items():
             outputs[names.variable("staging." + key)] = getattr(res.staging, attr)
         for name in _BUDGET:

@@ -2,7 +2,7 @@
 
 A thin :class:`om.ExplicitComponent` over
 :func:`tsto_mdo.trajectory.upper_stage.simulate_upper_stage`; the last result (with its
-time history) is kept as ``self.result`` for reporting.
+time history) is kept as ``self.last_run`` (the histories channel, tsto_mdo.groups.mission.mission_histories).
 
 Partials: the trajectory is an event-driven black box, so finite differences, central,
 with an absolute step per input sized for it. The integration runs at rtol 1e-10, so
@@ -87,7 +87,7 @@ class UpperStageTrajectory(om.ExplicitComponent):
                              desc="nozzle exit area [m^2] (unused in vacuum; kept in StageThrust)")
         self.options.declare("guidance", default="steps", values=GUIDANCE_MODES,
                              desc="burn-1 steering: the steps, the solved linear-tangent law, or Dymos")
-        self.result = None
+        self.last_run = None
         self._warm = None  # guidance "optimal": solution of the last full evaluation
 
     def setup(self):
@@ -127,6 +127,16 @@ class UpperStageTrajectory(om.ExplicitComponent):
         self.add_output(u + "coast_floor_margin", 20e3, units="m", ref=1e4,
                         desc="lowest coast altitude minus the coast floor; < 0 only in guidance 'optimal' "
                              "when no steering keeps the coast above the floor")
+        # reported figures (summary keys; no partials: nothing constrains them)
+        self.add_output(u + "ideal_delta_v", 0.0, units="m/s", desc="Tsiolkovsky delta-V of the stage")
+        for phase in ("burn_1", "coast", "burn_2"):
+            self.add_output(u + "burn_durations:" + phase, 0.0, units="s")
+        self.add_output(u + "yaw_loss_estimate", 0.0, units="m/s")
+        self.add_output(u + "launch_azimuth:inertial", 0.0, units="rad")
+        self.add_output(u + "launch_azimuth:relative", 0.0, units="rad")
+        if self.options["guidance"] == "optimal":  # the solved linear-tangent law
+            self.add_output(u + "steering_law:pitch_at_staging", 0.0, units="rad")
+            self.add_output(u + "steering_law:pitch_300_s_after_staging", 0.0, units="rad")
 
     def setup_partials(self):
         for key, (_, _, step) in _SCALARS.items():
@@ -177,7 +187,7 @@ class UpperStageTrajectory(om.ExplicitComponent):
         res = simulate_upper_stage(self._upper_stage_inputs(inputs), keep_history=not self.under_approx,
                                    warm_start=self._warm)
         if not self.under_approx:
-            self.result = res
+            self.last_run = res
             self._warm = res.guidance_warm_start  # None for steps and dymos
         b = res.budget
         u = "upper_stage:"
@@ -194,6 +204,16 @@ class UpperStageTrajectory(om.ExplicitComponent):
         outputs[u + "min_altitude"] = res.min_altitude
         outputs[u + "cutoff_flight_path_angle"] = res.cutoff_flight_path_angle
         outputs[u + "coast_floor_margin"] = res.coast_floor_margin
+        outputs[u + "ideal_delta_v"] = res.ideal_delta_v_rocket
+        outputs[u + "burn_durations:burn_1"] = res.burn1_duration
+        outputs[u + "burn_durations:coast"] = res.coast_duration
+        outputs[u + "burn_durations:burn_2"] = res.burn2_duration
+        outputs[u + "yaw_loss_estimate"] = res.yaw_loss_estimate
+        outputs[u + "launch_azimuth:inertial"] = res.triangle.inertial_azimuth
+        outputs[u + "launch_azimuth:relative"] = res.triangle.relative_azimuth
+        if self.options["guidance"] == "optimal":
+            outputs[u + "steering_law:pitch_at_staging"] = res.steering_parameters[0]
+            outputs[u + "steering_law:pitch_300_s_after_staging"] = res.steering_parameters[1]
 
     def compute_partials(self, inputs, partials):
         md, mp, ml = (float(inputs[k][0]) for k in _MASSES)

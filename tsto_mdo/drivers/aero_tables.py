@@ -8,26 +8,11 @@ import numpy as np
 from ..reporting.summary import format_table
 
 
-def aero_summary(table) -> dict:
-    """The Contract 2 ``aero`` keys from an AeroTable."""
-    alpha_opt, ld_max = table.max_lift_to_drag()
-    sub = table.mach < 1.0
-    k_sub = int(np.argmax(np.where(sub, ld_max, -np.inf)))
-    ld_03 = float(np.interp(0.3, table.mach, ld_max))
-    return {
-        "max_lift_to_drag_subsonic": float(ld_max[k_sub]),
-        "max_lift_to_drag_subsonic_mach": float(table.mach[k_sub]),
-        "max_lift_to_drag_mach_0_3": ld_03,
-        "alpha_max_lift_to_drag_mach_0_3_deg": float(np.interp(0.3, table.mach, alpha_opt)),
-        "reference_area_m2": float(table.s_ref),
-    }
-
-
 def aero_for_case(config, out_dir: str | Path | None = None):
     """Build the vehicle (for the fuselage shape), then the table; write CSV/PNG if out_dir."""
     from ..groups.vehicle import vehicle_and_aero_table
     _prob, table = vehicle_and_aero_table(config)
-    summary = aero_summary(table)
+    summary = table.summary_figures()
     alpha_opt, ld_max = table.max_lift_to_drag()
     rows = [(f"M = {m:5.2f}: max L/D {ld:5.2f} at alpha [deg]", a)
             for m, a, ld in zip(table.mach, alpha_opt, ld_max)]

@@ -203,7 +203,7 @@ def study_figures(stem: str, res: DoeResult, fig_dir: Path) -> list[Path]:
 def case_histories(res: DoeResult) -> dict:
     """label -> (first-stage history, upper-stage history), re-flown for the plots."""
     import openmdao.api as om
-    from ..groups.mission import build_mission_problem, mission_results
+    from ..groups.mission import build_mission_problem, mission_histories
     config = load_case(res.source)
     out = {}
     for planned in res.plan:
@@ -215,7 +215,7 @@ def case_histories(res: DoeResult) -> dict:
             prob.run_model()
         except (om.AnalysisError, RuntimeError):
             pass
-        _table, fs, us = mission_results(prob)
+        _table, fs, us = mission_histories(prob)
         out[planned.label] = (getattr(fs, "history", None) if fs is not None else None,
                               getattr(us, "history", None) if us is not None else None)
     return out

@@ -32,6 +32,7 @@ import importlib.util
 import time
 from collections import defaultdict
 from pathlib import Path
+from typing import Any, NamedTuple
 
 import numpy as np
 import openmdao.api as om
@@ -58,6 +59,7 @@ class Mission(om.Group):
     def initialize(self):
         self.options.declare("config", types=CaseConfig)
         self.timing = defaultdict(float)
+        self.completed: dict[str, bool] = {}  # discipline -> its last evaluation completed
 
     def setup(self):
         c = self.options["config"]
@@ -102,7 +104,7 @@ class Mission(om.Group):
 
         for label, comp in (("vehicle", veh), ("aero", aero), ("first_stage_trajectory", fs),
                             ("upper_stage_trajectory", us)):
-            _time_compute(comp, label, self.timing)
+            _time_compute(comp, label, self.timing, self.completed)
             raise_as_discipline(comp, label)  # its failures name it (components/errors.py)
 
         if coupled_q or c.model.size_to_orbit:
@@ -117,6 +119,10 @@ class Mission(om.Group):
                 self.nonlinear_solver = om.NonlinearBlockGS(maxiter=c.model.max_iterations,
                                                             rtol=c.model.rtol, iprint=0,
                                                             err_on_non_converge=True)
+
+    def ran(self, discipline: str) -> bool:
+        """Whether ``discipline`` (one of ``DISCIPLINES``) completed in the last run."""
+        return self.completed.get(discipline, False)
 
     def configure(self):
         c = self.options["config"]
@@ -139,8 +145,13 @@ def _check_guidance(c: CaseConfig):
                         "use guidance = \"optimal\" or \"steps\"")
 
 
-def _time_compute(comp, label: str, timing: dict):
-    """Accumulate the wall time of a subsystem's evaluations under ``label``."""
+DISCIPLINES = ("vehicle", "aero", "first_stage_trajectory", "upper_stage_trajectory")  # order of a run
+
+
+def _time_compute(comp, label: str, timing: dict, completed: dict):
+    """Accumulate the wall time of a subsystem's evaluations under ``label``, and record
+    in ``completed`` whether its last evaluation finished (the vehicle, first in every run
+    of the model, clears the record of all)."""
     if isinstance(comp, om.Group):
         original = comp._solve_nonlinear
         attr = "_solve_nonlinear"
@@ -149,9 +160,14 @@ def _time_compute(comp, label: str, timing: dict):
         attr = "compute"
 
     def timed(*args, **kwargs):
+        if label == DISCIPLINES[0]:
+            completed.clear()
+        completed[label] = False
         t0 = time.perf_counter()
         try:
-            return original(*args, **kwargs)
+            out = original(*args, **kwargs)
+            completed[label] = True
+            return out
         finally:
             timing[label] += time.perf_counter() - t0
 
@@ -172,8 +188,19 @@ def build_mission_problem(config: CaseConfig, *, recorder_path: str | Path | Non
     return prob
 
 
-def mission_results(prob: om.Problem):
-    """(aero table, first-stage result, upper-stage result) of the last evaluation; None if not run."""
+class MissionHistories(NamedTuple):
+    """What the last run computed beyond its outputs: the aero table (polar plots) and both
+    trajectories' results with their time histories (trajectory plots, reproduction rows)."""
+    aero_table: Any
+    first_stage: Any
+    upper_stage: Any
+
+
+def mission_histories(prob: om.Problem) -> MissionHistories:
+    """The one channel for histories: each discipline keeps the full result of its last
+    non-differencing evaluation as ``last_run`` (None if it has not completed one). Every
+    figure of the summary is an output instead (tsto_mdo.reporting.mission_summary)."""
     m = prob.model
-    return (m.first_stage_flight.aero.last_table, m.first_stage_flight.first_stage_trajectory.last_result,
-            m.upper_stage_trajectory.result)
+    runs = [m.first_stage_flight.aero, m.first_stage_flight.first_stage_trajectory, m.upper_stage_trajectory]
+    labels = DISCIPLINES[1:]
+    return MissionHistories(*(comp.last_run if m.ran(label) else None for comp, label in zip(runs, labels)))

@@ -218,7 +218,7 @@ def vehicle_and_aero_table(config: CaseConfig):
     prob = om.Problem(model=VehicleAero(config=config), reports=False)
     prob.setup(check=False)
     prob.run_model()
-    return prob, prob.model.aero.last_table
+    return prob, prob.model.aero.last_run
 
 
 # the vehicle keys of Contract 2 (DESIGN.md) per stage and of one stage only; each is read

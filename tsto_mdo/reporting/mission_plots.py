@@ -12,8 +12,8 @@ def plot_mission(prob, config, out_dir) -> list[Path]:
     """Write every plot the run's results allow; returns the paths written."""
     out = Path(out_dir)
     paths: list[Path] = []
-    from ..groups.mission import mission_results
-    table, fs, us = mission_results(prob)
+    from ..groups.mission import mission_histories
+    table, fs, us = mission_histories(prob)
     if fs is not None:
         paths += plot_first_stage(fs, out)
     if us is not None and us.history is not None:

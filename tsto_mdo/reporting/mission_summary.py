@@ -5,9 +5,8 @@ simply missing (the summary then carries an ``error`` key).
 """
 from __future__ import annotations
 
-import math
-
-from ..groups.mission import LIMITS, mission_results
+from .. import names
+from ..groups.mission import LIMITS
 from .summary import format_stage_columns, format_table, vehicle_report
 
 
@@ -27,18 +26,48 @@ def constraint_table(summary: dict, config) -> list[dict]:
         v = us["coast_floor_margin_km"]  # steps: >= 0 or the analysis fails, no row
         rows.append({"name": "upper-stage coast-floor margin [km] >= 0", "value": v, "limit": 0.0,
                      "margin": v, "passed": v >= -1e-6})
-    for name, attr in LIMITS:
-        limit = getattr(config.limits, attr)
-        if limit > 0 and name in ret:  # limit names are keys of the return object
+    for key, attr in LIMITS:
+        limit, name = getattr(config.limits, attr), key.split(".", 1)[1]
+        if limit > 0 and name in ret:  # limited outputs are keys of the return object
             v = ret[name]
             rows.append({"name": f"{name} <= {limit:g}", "value": v, "limit": limit,
                          "margin": limit - v, "passed": v <= limit})
     return rows
 
 
+# Contract 2 keys of the flight, each read from the output its key names (tsto_mdo.names)
+STAGING_KEYS = tuple(f"staging.{k}" for k in ("time_s", "altitude_km", "velocity_m_s", "flight_path_angle_deg",
+                                               "downrange_km"))
+FIRST_STAGE_BUDGET = tuple(f"first_stage.delta_v_m_s.{k}" for k in (
+    "flight_velocity", "gravity_loss", "aerodynamic_loss", "pressure_loss", "steering_loss", "total", "other_loss"))
+RETURN_KEYS = tuple(f"return.{k}" for k in (
+    "reentry_downrange_km", "peak_heat_flux_kW_m2", "altitude_after_reentry_km", "max_dynamic_pressure_kPa",
+    "max_load_factor", "min_reentry_altitude_km", "reentry_floor_margin_km", "glide_start_downrange_km",
+    "effective_gliding_range_km", "downrange_at_landing_km", "returns_to_runway", "landing_ground_run_m",
+    "takeoff_ground_run_m"))
+AERO_KEYS = tuple(f"aero.{k}" for k in (
+    "max_lift_to_drag_subsonic", "max_lift_to_drag_subsonic_mach", "max_lift_to_drag_mach_0_3",
+    "alpha_max_lift_to_drag_mach_0_3_deg", "reference_area_m2"))
+UPPER_STAGE_KEYS = tuple(f"upper_stage.{k}" for k in (
+    "delta_v_m_s.flight_velocity", "delta_v_m_s.gravity_loss", "delta_v_m_s.steering_loss", "delta_v_m_s.total",
+    "orbit.apogee_altitude_km", "orbit.perigee_altitude_km", "orbit.inclination_deg", "orbit.reached",
+    "propellant_remaining_kg", "ideal_delta_v_m_s", "burn_durations_s.burn_1", "burn_durations_s.coast",
+    "burn_durations_s.burn_2", "yaw_loss_estimate_m_s", "launch_azimuth_deg.inertial",
+    "launch_azimuth_deg.relative", "coast_floor_margin_km", "min_altitude_km", "cutoff_flight_path_angle_deg"))
+STEERING_LAW_KEYS = ("upper_stage.steering_law.pitch_at_staging_deg",
+                     "upper_stage.steering_law.pitch_300_s_after_staging_deg")
+FLAGS = ("return.returns_to_runway", "upper_stage.orbit.reached")  # 0/1 outputs, booleans in the summary
+
+
+def _read_computed(prob, keys, discipline: str) -> dict:
+    """{key: value} of the keys a discipline computed in the last run; {} if it did not run."""
+    if not prob.model.ran(discipline):
+        return {}
+    return {k: (bool(v > 0.5) if k in FLAGS else v) for k in keys for v in [names.read(prob, k)]}
+
+
 def mission_summary(prob, config, *, error: str | None = None, wall_time: float | None = None) -> dict:
-    """Every key of Contract 2 (DESIGN.md) that the run computed."""
-    from ..drivers.aero_tables import aero_summary
+    """Every key of Contract 2 (DESIGN.md) that the run computed, read from the model's outputs."""
     from ..groups.vehicle import vehicle_summary
 
     summary: dict = {"case": config.case.name}
@@ -48,36 +77,16 @@ def mission_summary(prob, config, *, error: str | None = None, wall_time: float 
     except Exception as exc:  # the vehicle itself failed
         error = error or str(exc)
 
-    table, fs, us = mission_results(prob)
-    if table is not None:
-        summary["aero"] = aero_summary(table)
-
-    if fs is not None:
-        s = fs.staging
-        summary["staging"] = {"time_s": s.time, "altitude_km": s.altitude / 1e3, "velocity_m_s": s.velocity,
-                              "flight_path_angle_deg": math.degrees(s.flight_path_angle),
-                              "downrange_km": s.downrange / 1e3}
-        summary.setdefault("first_stage", {})["delta_v_m_s"] = fs.delta_v.as_dict()
-        summary["return"] = dict(fs.ret)
-        summary["return"]["returns_to_runway"] = bool(fs.ret["returns_to_runway"])
-    if us is not None:
-        st = summary.setdefault("upper_stage", {})
-        st["delta_v_m_s"] = us.delta_v_dict()
-        st["orbit"] = us.orbit_dict()
-        st["propellant_remaining_kg"] = us.propellant_remaining
-        st["ideal_delta_v_m_s"] = us.ideal_delta_v_rocket
-        st["burn_durations_s"] = {"burn_1": us.burn1_duration, "coast": us.coast_duration,
-                                  "burn_2": us.burn2_duration}
-        st["yaw_loss_estimate_m_s"] = us.yaw_loss_estimate
-        st["launch_azimuth_deg"] = {"inertial": math.degrees(us.triangle.inertial_azimuth),
-                                    "relative": math.degrees(us.triangle.relative_azimuth)}
-        st["coast_floor_margin_km"] = us.coast_floor_margin / 1e3
-        st["guidance"] = config.upper_stage.guidance
-        if us.steering_parameters:  # guidance "optimal": the solved linear-tangent law
-            st["steering_law"] = {"pitch_at_staging_deg": math.degrees(us.steering_parameters[0]),
-                                  "pitch_300_s_after_staging_deg": math.degrees(us.steering_parameters[1])}
-    if "upper_stage" in summary and config.model.size_to_orbit:
-        summary["upper_stage"]["sized_to_orbit"] = True
+    flat = _read_computed(prob, AERO_KEYS, "aero")
+    flat.update(_read_computed(prob, STAGING_KEYS + FIRST_STAGE_BUDGET + RETURN_KEYS, "first_stage_trajectory"))
+    us_keys = UPPER_STAGE_KEYS + (STEERING_LAW_KEYS if config.upper_stage.guidance == "optimal" else ())
+    flat.update(_read_computed(prob, us_keys, "upper_stage_trajectory"))
+    for section, values in names.nest(flat).items():
+        summary.setdefault(section, {}).update(values)
+    if "orbit" in summary.get("upper_stage", {}):
+        summary["upper_stage"]["guidance"] = config.upper_stage.guidance
+        if config.model.size_to_orbit:
+            summary["upper_stage"]["sized_to_orbit"] = True
     summary["constraints"] = constraint_table(summary, config)
     summary["feasible"] = bool(summary["constraints"]) and all(r["passed"] for r in summary["constraints"])
     timing = {k: float(v) for k, v in prob.model.timing.items()}
