@@ -147,19 +147,20 @@ def test_aerodynamics_component_matches_builder_and_fd_partial(baseline):
     prob.model.add_subsystem("aero", Aerodynamics(config_aero=config.aero, uncertainty=config.uncertainty),
                              promotes=["*"])
     prob.setup()
-    prob.set_val("fuselage_length", body.length, units="m")
-    prob.set_val("nose_length", body.nose_length, units="m")
-    prob.set_val("fuselage_section_area", body.base_area, units="m**2")
-    prob.set_val("fuselage_section_perimeter", np.pi * body.diameter, units="m")
+    prob.set_val("first_stage:fuselage_length", body.length, units="m")
+    prob.set_val("first_stage:fuselage_nose_length", body.nose_length, units="m")
+    prob.set_val("first_stage:fuselage_section_area", body.base_area, units="m**2")
+    prob.set_val("first_stage:fuselage_section_perimeter", np.pi * body.diameter, units="m")
     prob.run_model()
-    assert np.allclose(prob.get_val("CD"), t.cd, rtol=1e-6)
-    assert np.allclose(prob.get_val("CL"), t.cl, rtol=1e-6, atol=1e-9)
+    assert np.allclose(prob.get_val("aero:CD"), t.cd, rtol=1e-6)
+    assert np.allclose(prob.get_val("aero:CL"), t.cl, rtol=1e-6, atol=1e-9)
     alpha, ld = t.max_lift_to_drag()
-    assert np.allclose(prob.get_val("max_lift_to_drag"), ld, rtol=1e-6)
-    assert prob.get_val("max_lift_to_drag_subsonic")[0] == pytest.approx(ld[t.mach < 1].max(), rel=1e-6)
+    assert np.allclose(prob.get_val("aero:max_lift_to_drag"), ld, rtol=1e-6)
+    assert prob.get_val("aero:max_lift_to_drag_subsonic")[0] == pytest.approx(ld[t.mach < 1].max(), rel=1e-6)
     # dS/d(span) of a trapezoid = mean chord
-    J = prob.compute_totals(["s_ref"], ["wing_span"])
-    assert J["s_ref", "wing_span"][0, 0] == pytest.approx(0.5 * (5.72 + 1.45), rel=1e-4)
+    span = "first_stage:wing:panels:span"
+    J = prob.compute_totals(["aero:reference_area"], [span])
+    assert J["aero:reference_area", span][0, 0] == pytest.approx(0.5 * (5.72 + 1.45), rel=1e-4)
 
 
 def test_csv_round_trip(baseline, tmp_path):

@@ -359,16 +359,17 @@ def test_component_matches_simulation(baseline_inputs, baseline):
         mach_grid=inp.aero.mach, alpha_grid_deg=inp.aero.alpha_deg, settings=inp.settings,
         launch_elevation=inp.launch_elevation), promotes=["*"])
     prob.setup()
-    for k, v in dict(dry_mass=inp.dry_mass, propellant_mass=inp.propellant_mass,
-                     upper_stage_mass=inp.upper_stage_mass, thrust_vac=inp.thrust.thrust_vac,
-                     mass_flow=inp.thrust.mass_flow, exit_area=inp.thrust.exit_area,
-                     quality_factor=inp.thrust.quality_factor, s_ref=inp.aero.s_ref,
-                     nose_radius=inp.nose_radius, cl=inp.aero.cl, cd=inp.aero.cd).items():
+    for k, v in {"first_stage:dry_mass": inp.dry_mass, "first_stage:propellant_mass": inp.propellant_mass,
+                 "upper_stage:total_mass": inp.upper_stage_mass, "first_stage:thrust_vac": inp.thrust.thrust_vac,
+                 "first_stage:mass_flow": inp.thrust.mass_flow, "first_stage:exit_area": inp.thrust.exit_area,
+                 "first_stage:quality_factor": inp.thrust.quality_factor, "aero:reference_area": inp.aero.s_ref,
+                 "first_stage:wing_le_radius": inp.nose_radius, "aero:CL": inp.aero.cl,
+                 "aero:CD": inp.aero.cd}.items():
         prob.set_val(k, v)
     prob.run_model()
-    assert prob.get_val("staging_velocity")[0] == pytest.approx(baseline.staging.velocity, rel=1e-9)
-    assert prob.get_val("downrange_at_landing", units="km")[0] == pytest.approx(
+    assert prob.get_val("staging:velocity")[0] == pytest.approx(baseline.staging.velocity, rel=1e-9)
+    assert prob.get_val("return:downrange_at_landing", units="km")[0] == pytest.approx(
         baseline.ret["downrange_at_landing_km"], rel=1e-9)
     # finite-difference partial of the staging velocity w.r.t. propellant is positive
-    j = prob.compute_totals(of=["staging_velocity"], wrt=["propellant_mass"])
-    assert j[("staging_velocity", "propellant_mass")][0, 0] > 0.0
+    j = prob.compute_totals(of=["staging:velocity"], wrt=["first_stage:propellant_mass"])
+    assert j[("staging:velocity", "first_stage:propellant_mass")][0, 0] > 0.0

@@ -24,7 +24,7 @@ def test_aerodynamics_partials():
     prob = om.Problem(reports=False)
     prob.model.add_subsystem("aero", Aerodynamics(config_aero=aero, uncertainty=c.uncertainty), promotes=["*"])
     prob.setup(force_alloc_complex=False)
-    prob.set_val("wing_root_te_to_base", 0.4, units="m")  # a placed wing: the offset has a partial
+    prob.set_val("first_stage:fuselage_wing_root_te_to_base", 0.4, units="m")  # a placed wing: the offset has a partial
     prob.run_model()
     data = prob.check_partials(method="fd", form="central", step=1e-5, step_calc="rel_avg",
                                out_stream=None, compact_print=True)

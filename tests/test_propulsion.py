@@ -222,7 +222,7 @@ def test_baseline_reproduces_table_4_1():
 # --------------------------------------------------------------------------- component
 def _problem(engine):
     p = om.Problem()
-    p.model.add_subsystem("prop", PropulsionComp(engine=engine), promotes=["*"])
+    p.model.add_subsystem("prop", PropulsionComp(engine=engine, stage="first_stage"), promotes=["*"])
     p.setup(force_alloc_complex=True)
     return p
 
@@ -237,29 +237,29 @@ def test_component_matches_physics_and_partials():
     p = _problem(engine)
     p.run_model()
     ref = prop.engine_performance(engine)
-    assert p.get_val("thrust_vac", units="N")[0] == pytest.approx(ref.thrust_vac_total, rel=1e-12)
-    assert p.get_val("thrust_sl", units="N")[0] == pytest.approx(ref.thrust_sl_total, rel=1e-12)
-    assert p.get_val("isp_sl", units="s")[0] == pytest.approx(ref.isp_sl, rel=1e-12)
-    assert p.get_val("exit_pressure", units="Pa")[0] == pytest.approx(ref.exit_pressure, rel=1e-12)
-    assert p.get_val("mass_flow", units="kg/s")[0] == pytest.approx(engine.count * engine.mass_flow_kg_s)
-    assert p.get_val("quality_factor")[0] == pytest.approx(0.93)
+    assert p.get_val("first_stage:thrust_vac", units="N")[0] == pytest.approx(ref.thrust_vac_total, rel=1e-12)
+    assert p.get_val("first_stage:thrust_sl", units="N")[0] == pytest.approx(ref.thrust_sl_total, rel=1e-12)
+    assert p.get_val("first_stage:isp_sl", units="s")[0] == pytest.approx(ref.isp_sl, rel=1e-12)
+    assert p.get_val("first_stage:exit_pressure", units="Pa")[0] == pytest.approx(ref.exit_pressure, rel=1e-12)
+    assert p.get_val("first_stage:mass_flow", units="kg/s")[0] == pytest.approx(engine.count * engine.mass_flow_kg_s)
+    assert p.get_val("first_stage:quality_factor")[0] == pytest.approx(0.93)
     data = p.check_partials(method="fd", form="central", step=1e-6, step_calc="rel",
                             out_stream=None, compact_print=True)
     # Partials w.r.t. mass flow and exit diameter are complex-step exact.
-    smooth = {k: v for k, v in data["prop"].items() if k[1] in ("mass_flow_per_engine", "exit_diameter")}
+    smooth = {k: v for k, v in data["prop"].items() if k[1] in ("first_stage:engine:mass_flow", "first_stage:engine:exit_diameter")}
     assert_check_partials({"prop": smooth}, atol=1e-6, rtol=1e-6)
     # O/F and pc go through CEA (central differences, relative step 1e-4, on converged
     # equilibria). Checked with a 10x larger step so the two differences are independent;
     # CEA's convergence noise limits steps below ~1e-5.
     data = p.check_partials(method="fd", form="central", step=1e-3, step_calc="rel",
                             out_stream=None, compact_print=True)
-    cea = {k: v for k, v in data["prop"].items() if k[1] in ("mixture_ratio", "chamber_pressure")}
+    cea = {k: v for k, v in data["prop"].items() if k[1] in ("first_stage:engine:mixture_ratio", "first_stage:engine:chamber_pressure")}
     assert_check_partials({"prop": cea}, atol=1e-6, rtol=2e-3)
 
 
 def test_component_bad_design_raises_analysis_error():
     case = load_case(ROOT / "cases" / "baseline.toml")
     p = _problem(case.first_stage.engine)
-    p.set_val("exit_diameter", 0.1, units="m")  # smaller than the throat
+    p.set_val("first_stage:engine:exit_diameter", 0.1, units="m")  # smaller than the throat
     with pytest.raises(om.AnalysisError, match="expansion ratio"):
         p.run_model()

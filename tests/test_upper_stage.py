@@ -266,38 +266,38 @@ def _problem(**options):
     p = om.Problem()
     p.model.add_subsystem("us", UpperStageTrajectory(n_steps=2, **options), promotes=["*"])
     p.setup(force_alloc_complex=False)
-    p.set_val("staging_altitude", 80.0, units="km")
-    p.set_val("staging_velocity", 1768.3, units="m/s")
-    p.set_val("staging_flight_path_angle", 79.0, units="deg")
-    p.set_val("staging_downrange", 25.0, units="km")
-    p.set_val("dry_mass", 308.0, units="kg")
-    p.set_val("propellant_mass", 6000.0, units="kg")
+    p.set_val("staging:altitude", 80.0, units="km")
+    p.set_val("staging:velocity", 1768.3, units="m/s")
+    p.set_val("staging:flight_path_angle", 79.0, units="deg")
+    p.set_val("staging:downrange", 25.0, units="km")
+    p.set_val("upper_stage:dry_mass", 308.0, units="kg")
+    p.set_val("upper_stage:propellant_mass", 6000.0, units="kg")
     p.set_val("mission:payload_mass", 250.0, units="kg")
-    p.set_val("thrust_vac", 39.8, units="kN")
-    p.set_val("mass_flow", THRUST.mass_flow, units="kg/s")
-    p.set_val("steering_aoa", [-33.0, 10.0], units="deg")
-    p.set_val("steering_duration", [150.0, 400.0], units="s")
-    p.set_val("latitude", 44.0, units="deg")
-    p.set_val("orbit_altitude", 600.0, units="km")
-    p.set_val("orbit_inclination", math.degrees(sso_inclination(600e3)), units="deg")
+    p.set_val("upper_stage:thrust_vac", 39.8, units="kN")
+    p.set_val("upper_stage:mass_flow", THRUST.mass_flow, units="kg/s")
+    p.set_val("upper_stage:steering:aoa", [-33.0, 10.0], units="deg")
+    p.set_val("upper_stage:steering:duration", [150.0, 400.0], units="s")
+    p.set_val("mission:launch_site:latitude", 44.0, units="deg")
+    p.set_val("mission:orbit_altitude", 600.0, units="km")
+    p.set_val("mission:orbit_inclination", math.degrees(sso_inclination(600e3)), units="deg")
     return p
 
 
 def test_component_matches_function_and_partials_are_finite(baseline):
     p = _problem()
     p.run_model()
-    assert p.get_val("propellant_remaining")[0] == pytest.approx(baseline.propellant_remaining, rel=1e-9)
-    assert p.get_val("reached")[0] == 1.0
-    assert p.get_val("delta_v_total")[0] == pytest.approx(baseline.budget.total, rel=1e-9)
-    assert p.get_val("perigee_altitude", units="km")[0] == pytest.approx(600.0, abs=5.0)
+    assert p.get_val("upper_stage:propellant_remaining")[0] == pytest.approx(baseline.propellant_remaining, rel=1e-9)
+    assert p.get_val("upper_stage:orbit:reached")[0] == 1.0
+    assert p.get_val("upper_stage:delta_v:total")[0] == pytest.approx(baseline.budget.total, rel=1e-9)
+    assert p.get_val("upper_stage:orbit:perigee_altitude", units="km")[0] == pytest.approx(600.0, abs=5.0)
     totals = p.compute_totals(
-        of=["propellant_remaining", "propellant_mass_fraction"],
-        wrt=["staging_velocity", "staging_flight_path_angle", "propellant_mass", "steering_aoa",
-             "steering_duration"])
+        of=["upper_stage:propellant_remaining", "upper_stage:propellant_mass_fraction_traj"],
+        wrt=["staging:velocity", "staging:flight_path_angle", "upper_stage:propellant_mass", "upper_stage:steering:aoa",
+             "upper_stage:steering:duration"])
     for key, val in totals.items():
         assert np.all(np.isfinite(val)), key
-    d_v = totals["propellant_remaining", "staging_velocity"][0, 0]
-    d_m = totals["propellant_remaining", "propellant_mass"][0, 0]
+    d_v = totals["upper_stage:propellant_remaining", "staging:velocity"][0, 0]
+    d_m = totals["upper_stage:propellant_remaining", "upper_stage:propellant_mass"][0, 0]
     # at a fixed delta-V, m_end = m0 exp(-dV/c): one more kg at staging leaves only
     # m_f/m0 = 558/6558 = 0.085 kg more at insertion (the trajectory shifts it a little)
     assert 0.05 < d_m < 0.2
@@ -307,7 +307,7 @@ def test_component_matches_function_and_partials_are_finite(baseline):
         return simulate_upper_stage(inputs(staging=st), keep_history=False).propellant_remaining
     assert d_v == pytest.approx((rem(1770.3) - rem(1766.3)) / 4.0, rel=0.03)
     # propellant fraction has its exact derivative: dry+payload / m0^2
-    assert totals["propellant_mass_fraction", "propellant_mass"][0, 0] == pytest.approx(558.0 / 6558.0 ** 2, rel=1e-4)
+    assert totals["upper_stage:propellant_mass_fraction_traj", "upper_stage:propellant_mass"][0, 0] == pytest.approx(558.0 / 6558.0 ** 2, rel=1e-4)
 
 
 @pytest.fixture(scope="module")
@@ -348,13 +348,13 @@ def test_baseline_chained_total_delta_v(chained):
 
 def test_component_end_angle_matches_function_and_has_its_partial():
     p = _problem(end_on_gamma=(True, False))
-    p.set_val("steering_duration", [400.0, 400.0], units="s")
-    p.set_val("steering_end_gamma", [40.0, 0.0], units="deg")  # entry 2 is not flown
+    p.set_val("upper_stage:steering:duration", [400.0, 400.0], units="s")
+    p.set_val("upper_stage:steering:end_flight_path_angle", [40.0, 0.0], units="deg")  # entry 2 is not flown
     p.run_model()
     ref = simulate_upper_stage(inputs(steering=((-33.0, 400.0), (10.0, 400.0)),
                                       steering_end_gamma=(math.radians(40.0), math.nan)),
                                keep_history=False)
-    assert p.get_val("propellant_remaining")[0] == pytest.approx(ref.propellant_remaining, rel=1e-9)
-    d = p.compute_totals(of=["propellant_remaining"], wrt=["steering_end_gamma"])
-    g = d["propellant_remaining", "steering_end_gamma"][0]
+    assert p.get_val("upper_stage:propellant_remaining")[0] == pytest.approx(ref.propellant_remaining, rel=1e-9)
+    d = p.compute_totals(of=["upper_stage:propellant_remaining"], wrt=["upper_stage:steering:end_flight_path_angle"])
+    g = d["upper_stage:propellant_remaining", "upper_stage:steering:end_flight_path_angle"][0]
     assert np.all(np.isfinite(g)) and abs(g[0]) > 1.0 and g[1] == 0.0  # kg/rad

@@ -182,14 +182,14 @@ def _component(guidance="optimal"):
     p = om.Problem(reports=False)
     p.model.add_subsystem("us", UpperStageTrajectory(n_steps=0, guidance=guidance), promotes=["*"])
     p.setup()
-    vals = {"staging_time": (STAGING.time, "s"), "staging_altitude": (STAGING.altitude, "m"),
-            "staging_velocity": (STAGING.velocity, "m/s"),
-            "staging_flight_path_angle": (STAGING.flight_path_angle, "rad"),
-            "staging_downrange": (STAGING.downrange, "m"), "dry_mass": (DRY, "kg"),
-            "propellant_mass": (6000.0, "kg"), "mission:payload_mass": (250.0, "kg"),
-            "thrust_vac": (THRUST.thrust_vac, "N"), "mass_flow": (THRUST.mass_flow, "kg/s"),
-            "latitude": (44.0, "deg"), "orbit_altitude": (600.0, "km"),
-            "orbit_inclination": (math.degrees(sso_inclination(600e3)), "deg")}
+    vals = {"staging:time": (STAGING.time, "s"), "staging:altitude": (STAGING.altitude, "m"),
+            "staging:velocity": (STAGING.velocity, "m/s"),
+            "staging:flight_path_angle": (STAGING.flight_path_angle, "rad"),
+            "staging:downrange": (STAGING.downrange, "m"), "upper_stage:dry_mass": (DRY, "kg"),
+            "upper_stage:propellant_mass": (6000.0, "kg"), "mission:payload_mass": (250.0, "kg"),
+            "upper_stage:thrust_vac": (THRUST.thrust_vac, "N"), "upper_stage:mass_flow": (THRUST.mass_flow, "kg/s"),
+            "mission:launch_site:latitude": (44.0, "deg"), "mission:orbit_altitude": (600.0, "km"),
+            "mission:orbit_inclination": (math.degrees(sso_inclination(600e3)), "deg")}
     for k, (v, u) in vals.items():
         p.set_val(k, v, units=u)
     return p
@@ -198,20 +198,20 @@ def _component(guidance="optimal"):
 def test_component_optimal_matches_function_and_partials(optimal):
     p = _component()
     p.run_model()
-    assert p.get_val("propellant_remaining")[0] == pytest.approx(optimal.propellant_remaining, abs=1e-5)
-    assert p.get_val("coast_floor_margin")[0] == pytest.approx(0.0, abs=1e-3)
-    assert p.get_val("reached")[0] == 1.0
-    tot = p.compute_totals(of=["propellant_remaining", "coast_floor_margin"],
-                           wrt=["staging_velocity", "staging_flight_path_angle", "propellant_mass"])
-    d_v = tot["propellant_remaining", "staging_velocity"][0, 0]
+    assert p.get_val("upper_stage:propellant_remaining")[0] == pytest.approx(optimal.propellant_remaining, abs=1e-5)
+    assert p.get_val("upper_stage:coast_floor_margin")[0] == pytest.approx(0.0, abs=1e-3)
+    assert p.get_val("upper_stage:orbit:reached")[0] == 1.0
+    tot = p.compute_totals(of=["upper_stage:propellant_remaining", "upper_stage:coast_floor_margin"],
+                           wrt=["staging:velocity", "staging:flight_path_angle", "upper_stage:propellant_mass"])
+    d_v = tot["upper_stage:propellant_remaining", "staging:velocity"][0, 0]
     warm = optimal.guidance_warm_start
     wide = (_rem(inputs(staging=staged(velocity=STAGING.velocity + 1.0)), warm)
             - _rem(inputs(staging=staged(velocity=STAGING.velocity - 1.0)), warm)) / 2.0
     assert d_v == pytest.approx(wide, rel=0.02)
     # at fixed delta-V one more kg at staging leaves ~m_f/m0 = 0.09 kg more in orbit
-    assert 0.05 < tot["propellant_remaining", "propellant_mass"][0, 0] < 0.2
+    assert 0.05 < tot["upper_stage:propellant_remaining", "upper_stage:propellant_mass"][0, 0] < 0.2
     # the floor stays active: its margin does not move with the staging state
-    assert abs(tot["coast_floor_margin", "staging_velocity"][0, 0]) < 1e-3  # m per m/s
+    assert abs(tot["upper_stage:coast_floor_margin", "staging:velocity"][0, 0]) < 1e-3  # m per m/s
 
 
 BASELINE = __import__("pathlib").Path(__file__).resolve().parents[1] / "cases" / "baseline.toml"
@@ -252,7 +252,7 @@ def test_mission_in_optimal_mode_reports_margin_and_constraint():
     config = with_overrides(load_case(BASELINE), {"upper_stage.guidance": "optimal", "upper_stage.steering": []})
     us = run_case(config, plots=False).summary["upper_stage"]
     assert us["guidance"] == "optimal"
-    assert us["orbit"]["reached"]
+    assert us["orbit"]["upper_stage:orbit:reached"]
     assert us["propellant_remaining_kg"] == pytest.approx(49.43, abs=0.05)
     assert us["coast_floor_margin_km"] == pytest.approx(0.0, abs=1e-6)
     assert -10.0 < us["steering_law"]["pitch_300_s_after_staging_deg"] < us["steering_law"]["pitch_at_staging_deg"]

@@ -419,8 +419,9 @@ class Model:
 
 @section
 class DesignVariable:
-    # a name of tsto_mdo.groups.mission.DESIGN_VARIABLES, e.g. "staging_flight_path_angle_deg",
-    # "upper_stage.propellant_mass_kg", "upper_stage.steering[0].aoa_deg", "wing.panels[0].span_m"
+    # a case key that is a model input (tsto_mdo.names), e.g. "trajectory.staging_flight_path_angle_deg",
+    # "upper_stage.propellant_mass_kg", "upper_stage.steering[0].aoa_deg",
+    # "first_stage.wing.panels[0].span_m"
     name: str = spec()
     lower: float = spec()
     upper: float = spec()
@@ -429,7 +430,7 @@ class DesignVariable:
 
 @section
 class Constraint:
-    # a name of tsto_mdo.groups.mission.CONSTRAINTS, e.g. "downrange_at_landing_km"
+    # a summary key that is a model output (tsto_mdo.names), e.g. "return.downrange_at_landing_km"
     name: str = spec()
     lower: float | Literal["none"] = spec("none")
     upper: float | Literal["none"] = spec("none")
@@ -497,7 +498,7 @@ class Doe:
     cases: tuple[DoeCase, ...] = spec(())  # generator = "list": the explicit cases
     # spaceports the categorical "mission.launch_site" factor refers to by name
     sites: tuple[LaunchSite, ...] = spec(())
-    # names of tsto_mdo.drivers.doe.OUTPUTS for the CSV and plots (empty = its default set)
+    # summary keys of model outputs (tsto_mdo.names) for the CSV and plots (empty = a default set)
     outputs: tuple[str, ...] = spec(())
     # "evaluate": each point is run once; "close": each point is closed by an optimisation
     # (`tsto close`'s problem, or the case's own [optimize] block), tsto_mdo.drivers.doe_close;

@@ -138,3 +138,20 @@ def nest(flat: dict[str, Any]) -> dict:
             node = node.setdefault(h, {})
         node[last] = value
     return out
+
+
+def schema_keys(cls: type, prefix: str = "") -> Iterator[str]:
+    """Every leaf key path (``[i]`` for list items) of the case schema class ``cls``."""
+    hints = typing.get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        if f.metadata.get("internal"):
+            continue
+        path = f"{prefix}.{f.name}" if prefix else f.name
+        typ = hints[f.name]
+        args = typing.get_args(typ)
+        if dataclasses.is_dataclass(typ):
+            yield from schema_keys(typ, path)
+        elif typing.get_origin(typ) is tuple and args and dataclasses.is_dataclass(args[0]):
+            yield from schema_keys(args[0], f"{path}[i]")
+        else:
+            yield path

@@ -55,7 +55,7 @@ def closure_design_variables(config: CaseConfig, *, free_ascent: bool = False) -
     """The standard closure variables of ``config`` as ``[optimize.design_variables]`` entries
     (``free_ascent``: with the first-stage ascent law's two parameters)."""
     lo_a, hi_a = STAGING_ANGLE_BOUNDS_DEG
-    dvs = [{"name": "staging_flight_path_angle_deg", "lower": lo_a, "upper": hi_a}]
+    dvs = [{"name": "trajectory.staging_flight_path_angle_deg", "lower": lo_a, "upper": hi_a}]
     for stage in ("first_stage", "upper_stage"):
         m = getattr(config, stage).propellant_mass_kg
         dvs.append({"name": f"{stage}.propellant_mass_kg", "lower": PROPELLANT_RANGE[0] * m,

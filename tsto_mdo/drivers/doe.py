@@ -13,7 +13,7 @@ Factors (``[[doe.factors]] name = ...``)
     ``upper_stage.steering[1].aoa_deg``, ``trajectory.boostback.reserve_fraction``,
     ``uncertainty.first_stage_dry_mass``, ``mission.launch_site.latitude_deg``,
     ``mission.payload_mass_kg`` ... Keys that are model inputs (:func:`input_for_key`: the
-    optimizer's ``DESIGN_VARIABLES`` and a few more) are set by the DOEDriver on one problem;
+    Mission's case inputs, asked of the model) are set by the DOEDriver on one problem;
     any other key (launch elevation, the drag uncertainty factors, fuselage layout, ...)
     changes options of the model, so the problem is rebuilt per distinct value from
     ``with_overrides`` (cases are grouped so that each structure is built once). So is
@@ -59,13 +59,15 @@ import sys
 import time
 from collections import OrderedDict
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
 from ..case import CaseConfig, CaseError, load_case, to_dict, with_overrides
 from ..components.errors import discipline_from_traceback
-from ..groups.mission import DESIGN_VARIABLES
+from .. import names
+from ..groups.mission import DISCIPLINES
+from ..reporting.mission_summary import keys_by_discipline
 from ..outdir import atomic_write_text, output_lock
 from ..physics.checks import require_positive
 from . import doe_worker
@@ -80,63 +82,10 @@ class MpiRunError(RuntimeError):
 
 
 # --------------------------------------------------------------------------- outputs
-# Recorded quantities: name (Contract 2 key path) -> (promoted variable, units)
-OUTPUTS: dict[str, tuple[str, str | None]] = {
-    "first_stage.total_mass_kg": ("first_stage:total_mass", "kg", "vehicle"),
-    "first_stage.dry_mass_kg": ("first_stage:dry_mass", "kg", "vehicle"),
-    "first_stage.propellant_mass_kg": ("first_stage:propellant_mass", "kg", "input"),
-    "first_stage.propellant_mass_fraction": ("first_stage:propellant_mass_fraction", None, "vehicle"),
-    "first_stage.thrust_vac_kN": ("first_stage:thrust_vac", "kN", "vehicle"),
-    "first_stage.thrust_sl_kN": ("first_stage:thrust_sl", "kN", "vehicle"),
-    "first_stage.isp_vac_s": ("first_stage:isp_vac", "s", "vehicle"),
-    "first_stage.isp_sl_s": ("first_stage:isp_sl", "s", "vehicle"),
-    "first_stage.fuselage_length_m": ("first_stage:fuselage_length", "m", "vehicle"),
-    "first_stage.wing_area_m2": ("first_stage:wing_area", "m**2", "vehicle"),
-    "first_stage.wing_span_m": ("first_stage:wing_span", "m", "vehicle"),
-    "first_stage.wing_aspect_ratio": ("first_stage:wing_aspect_ratio", None, "vehicle"),
-    "first_stage.delta_v_m_s.flight_velocity": ("first_stage:delta_v:flight_velocity", "m/s", "first_stage"),
-    "first_stage.delta_v_m_s.gravity_loss": ("first_stage:delta_v:gravity_loss", "m/s", "first_stage"),
-    "first_stage.delta_v_m_s.aerodynamic_loss": ("first_stage:delta_v:aerodynamic_loss", "m/s", "first_stage"),
-    "first_stage.delta_v_m_s.pressure_loss": ("first_stage:delta_v:pressure_loss", "m/s", "first_stage"),
-    "first_stage.delta_v_m_s.steering_loss": ("first_stage:delta_v:steering_loss", "m/s", "first_stage"),
-    "first_stage.delta_v_m_s.total": ("first_stage:delta_v:total", "m/s", "first_stage"),
-    "upper_stage.total_mass_kg": ("upper_stage:total_mass", "kg", "vehicle"),
-    "upper_stage.dry_mass_kg": ("upper_stage:dry_mass", "kg", "vehicle"),
-    "upper_stage.propellant_mass_kg": ("upper_stage:propellant_mass", "kg", "input"),
-    "upper_stage.payload_mass_kg": ("mission:payload_mass", "kg", "input"),
-    "upper_stage.propellant_mass_fraction": ("upper_stage:propellant_mass_fraction", None, "vehicle"),
-    "upper_stage.thrust_vac_kN": ("upper_stage:thrust_vac", "kN", "vehicle"),
-    "upper_stage.isp_vac_s": ("upper_stage:isp_vac", "s", "vehicle"),
-    "upper_stage.delta_v_m_s.flight_velocity": ("upper_stage:delta_v:flight_velocity", "m/s", "upper_stage"),
-    "upper_stage.delta_v_m_s.gravity_loss": ("upper_stage:delta_v:gravity_loss", "m/s", "upper_stage"),
-    "upper_stage.delta_v_m_s.steering_loss": ("upper_stage:delta_v:steering_loss", "m/s", "upper_stage"),
-    "upper_stage.delta_v_m_s.total": ("upper_stage:delta_v:total", "m/s", "upper_stage"),
-    "upper_stage.propellant_remaining_kg": ("upper_stage:propellant_remaining", "kg", "upper_stage"),
-    "upper_stage.orbit.apogee_altitude_km": ("upper_stage:orbit:apogee_altitude", "km", "upper_stage"),
-    "upper_stage.orbit.perigee_altitude_km": ("upper_stage:orbit:perigee_altitude", "km", "upper_stage"),
-    "upper_stage.orbit.inclination_deg": ("upper_stage:orbit:inclination", "deg", "upper_stage"),
-    "upper_stage.orbit.reached": ("upper_stage:orbit:reached", None, "upper_stage"),
-    "upper_stage.coast_floor_margin_km": ("upper_stage:coast_floor_margin", "km", "upper_stage"),
-    "staging.time_s": ("staging:time", "s", "first_stage"),
-    "staging.altitude_km": ("staging:altitude", "km", "first_stage"),
-    "staging.velocity_m_s": ("staging:velocity", "m/s", "first_stage"),
-    "staging.flight_path_angle_deg": ("staging:flight_path_angle", "deg", "first_stage"),
-    "staging.downrange_km": ("staging:downrange", "km", "first_stage"),
-    "return.reentry_downrange_km": ("return:reentry_downrange", "km", "first_stage"),
-    "return.peak_heat_flux_kW_m2": ("return:peak_heat_flux", "kW/m**2", "first_stage"),
-    "return.altitude_after_reentry_km": ("return:altitude_after_reentry", "km", "first_stage"),
-    "return.max_dynamic_pressure_kPa": ("return:max_dynamic_pressure", "kPa", "first_stage"),
-    "return.max_load_factor": ("return:max_load_factor", None, "first_stage"),
-    "return.min_reentry_altitude_km": ("return:min_reentry_altitude", "km", "first_stage"),
-    "return.reentry_floor_margin_km": ("return:reentry_floor_margin", "km", "first_stage"),
-    "return.glide_start_downrange_km": ("return:glide_start_downrange", "km", "first_stage"),
-    "return.effective_gliding_range_km": ("return:effective_gliding_range", "km", "first_stage"),
-    "return.downrange_at_landing_km": ("return:downrange_at_landing", "km", "first_stage"),
-    "return.returns_to_runway": ("return:returns_to_runway", None, "first_stage"),
-    "return.landing_ground_run_m": ("return:landing_ground_run", "m", "first_stage"),
-    "return.takeoff_ground_run_m": ("return:takeoff_ground_run", "m", "first_stage"),
-    "aero.max_lift_to_drag_subsonic": ("aero:max_lift_to_drag_subsonic", None, "first_stage"),
-}
+# Recorded quantities: every summary key (Contract 2) the model computes, each read from the
+# variable its key names (tsto_mdo.names), by the discipline that computes it
+OUTPUT_DISCIPLINES: dict[str, str] = {key: d for d, keys in keys_by_discipline().items() for key in keys}
+OUTPUTS = tuple(OUTPUT_DISCIPLINES)
 DEFAULT_OUTPUTS = (
     "staging.velocity_m_s", "first_stage.delta_v_m_s.aerodynamic_loss",
     "first_stage.dry_mass_kg", "upper_stage.delta_v_m_s.total",
@@ -150,47 +99,28 @@ FEASIBILITY = ("return.returns_to_runway", "upper_stage.orbit.reached")
 DERIVED = ("wing.aspect_ratio_factor", "wing.area_factor")
 CATEGORICAL = ("mission.launch_site", "case_file")
 
-# promoted model input -> (units, its value in a config); the DOEDriver sets these
-_INPUT_VALUES: dict[str, tuple[str | None, Callable[[CaseConfig], list]]] = {
-    "trajectory:staging_flight_path_angle": ("deg", lambda c: [c.trajectory.staging_flight_path_angle_deg]),
-    "first_stage:propellant_mass": ("kg", lambda c: [c.first_stage.propellant_mass_kg]),
-    "upper_stage:propellant_mass": ("kg", lambda c: [c.upper_stage.propellant_mass_kg]),
-    "upper_stage:steering:aoa": ("deg", lambda c: [s.aoa_deg for s in c.upper_stage.steering] or [0.0]),
-    "upper_stage:steering:duration": ("s", lambda c: [s.duration_s for s in c.upper_stage.steering] or [0.0]),
-    "first_stage:wing:panels:span": ("m", lambda c: [p.span_m for p in c.first_stage.wing.panels]),
-    "first_stage:wing:panels:root_chord": ("m", lambda c: [p.root_chord_m for p in c.first_stage.wing.panels]),
-    "first_stage:wing:panels:tip_chord": ("m", lambda c: [p.tip_chord_m for p in c.first_stage.wing.panels]),
-    "first_stage:wing:panels:le_sweep": ("deg", lambda c: [p.le_sweep_deg for p in c.first_stage.wing.panels]),
-    "trajectory:boostback:reserve_fraction": (None, lambda c: [c.trajectory.boostback.reserve_fraction]),
-    "uncertainty:first_stage_dry_mass": (None, lambda c: [c.uncertainty.first_stage_dry_mass]),
-    "uncertainty:upper_stage_dry_mass": (None, lambda c: [c.uncertainty.upper_stage_dry_mass]),
-    "mission:launch_site:latitude": ("deg", lambda c: [c.mission.launch_site.latitude_deg]),
-    "mission:payload_mass": ("kg", lambda c: [c.mission.payload_mass_kg]),
-}
-# case keys that are model inputs beyond the optimizer's DESIGN_VARIABLES
-_EXTRA_INPUT_KEYS = {
-    "uncertainty.first_stage_dry_mass": "uncertainty:first_stage_dry_mass",
-    "uncertainty.upper_stage_dry_mass": "uncertainty:upper_stage_dry_mass",
-    "mission.launch_site.latitude_deg": "mission:launch_site:latitude",
-    "mission.payload_mass_kg": "mission:payload_mass",
-}
+_MODEL_INPUTS: dict[str, dict] = {}  # config hash -> the Mission's case inputs (templates -> value rule)
 
 
-def input_for_key(key: str) -> str | None:
-    """The promoted model input a case key sets, or None if the key changes the model's structure.
+def model_inputs(config: CaseConfig) -> dict:
+    """The case keys (``[i]`` templates) that are inputs of ``config``'s Mission -> value rule."""
+    h = config_hash(config)
+    if h not in _MODEL_INPUTS:
+        from ..groups.mission import mission_names
+        _MODEL_INPUTS[h] = mission_names(config)[0]
+    return _MODEL_INPUTS[h]
 
-    The optimizer's ``DESIGN_VARIABLES`` (their case-file key, or their own name) and
-    ``_EXTRA_INPUT_KEYS`` are inputs; everything else is an option of some component.
-    """
-    if key in _EXTRA_INPUT_KEYS:
-        return _EXTRA_INPUT_KEYS[key]
-    for pattern, entry in DESIGN_VARIABLES.items():
-        patterns = [pattern]
-        if len(entry) > 2:  # (promoted, units, case-file key template with {i})
-            patterns.append(re.escape(entry[2]).replace(re.escape("{i}"), r"\d+"))
-        if any(re.fullmatch(pat, key) for pat in patterns):
-            return entry[0] if entry[0] in _INPUT_VALUES else None
-    return None
+
+def input_for_key(key: str, inputs: dict) -> str | None:
+    """The ``[i]`` template of a case key that is a model input (set by the DOEDriver on one
+    problem), or None if the key changes the model's structure (the problem is rebuilt)."""
+    t = names.template(key)
+    return t if t in inputs else None
+
+
+def _input_value(config: CaseConfig, template: str, rule) -> np.ndarray:
+    """A model input's value in ``config``, in its key's units."""
+    return np.atleast_1d(np.asarray(rule(config) if rule else names.input_value(config, template), float))
 
 
 def _label(f) -> str:
@@ -431,7 +361,7 @@ class ResolvedCase:
     planned: PlannedCase
     structure_key: str
     structure_config: CaseConfig | None
-    inputs: dict  # promoted input -> np.ndarray (in _INPUT_VALUES units)
+    inputs: dict  # case key template of a model input -> np.ndarray (in the key's units)
     error: str | None = None
     full_config: CaseConfig | None = None  # the case as one config (for `tsto run`, plots)
 
@@ -442,9 +372,9 @@ def _site(value: str, doe, study_dir: Path) -> dict:
     for s in doe.sites:
         if s.name == value:
             return to_dict(s)
-    names = ", ".join(repr(s.name) for s in doe.sites) or "none defined"
+    known = ", ".join(repr(s.name) for s in doe.sites) or "none defined"
     raise DoeError(f"mission.launch_site = {value!r}: not a case file (.toml) nor a [[doe.sites]] "
-                   f"name ({names})")
+                   f"name ({known})")
 
 
 def resolve_case(config: CaseConfig, planned: PlannedCase) -> ResolvedCase:
@@ -457,6 +387,7 @@ def resolve_case(config: CaseConfig, planned: PlannedCase) -> ResolvedCase:
             base = load_case(study_dir / values["case_file"])
         structural: dict[str, Any] = {}
         inputs_over: dict[str, Any] = {}
+        model_in = model_inputs(base)
         panels = base.first_stage.wing.panels
         scale_span = scale_chord = 1.0
         for name, v in values.items():
@@ -473,7 +404,7 @@ def resolve_case(config: CaseConfig, planned: PlannedCase) -> ResolvedCase:
             elif isinstance(v, str):
                 raise DoeError(f"factor {name} = {v!r}: a number is needed (only mission.launch_site "
                                "and case_file are categorical)")
-            elif input_for_key(name):
+            elif input_for_key(name, model_in):
                 inputs_over[name] = float(v)
             else:
                 structural[name] = float(v)
@@ -488,8 +419,8 @@ def resolve_case(config: CaseConfig, planned: PlannedCase) -> ResolvedCase:
         # the full case config validates every value (ranges, names) with the loader's messages
         full_cfg = with_overrides(struct_cfg, inputs_over) if inputs_over else struct_cfg
         # every case of a structure group sets the same inputs (those any factor can touch)
-        used = sorted({input_for_key(k) for k in inputs_over} | _doe_inputs(doe))
-        inputs = {prom: np.asarray(_INPUT_VALUES[prom][1](full_cfg), float) for prom in used}
+        used = sorted({input_for_key(k, model_in) for k in inputs_over} | _doe_inputs(doe, model_in))
+        inputs = {t: _input_value(full_cfg, t, model_in[t]) for t in used}
         skey = hashlib.sha1(json.dumps(_canonical({"file": values.get("case_file"), "over": structural}),
                                        sort_keys=True).encode()).hexdigest()[:10]
         return ResolvedCase(planned, skey, struct_cfg, inputs, full_config=full_cfg)
@@ -497,14 +428,14 @@ def resolve_case(config: CaseConfig, planned: PlannedCase) -> ResolvedCase:
         return ResolvedCase(planned, "error", None, {}, error=f"{type(exc).__name__}: {exc}")
 
 
-def _doe_inputs(doe) -> set[str]:
-    """Model inputs that some factor of the sweep sets."""
+def _doe_inputs(doe, model_in: dict) -> set[str]:
+    """Model inputs (case key templates) that some factor of the sweep sets."""
     out = set()
     for f in doe.factors:
         if f.name in DERIVED:
-            out |= {"first_stage:wing:panels:span", "first_stage:wing:panels:root_chord", "first_stage:wing:panels:tip_chord"}
-        elif f.name not in CATEGORICAL and input_for_key(f.name):
-            out.add(input_for_key(f.name))
+            out |= {f"first_stage.wing.panels[i].{k}" for k in ("span_m", "root_chord_m", "tip_chord_m")}
+        elif f.name not in CATEGORICAL and input_for_key(f.name, model_in):
+            out.add(input_for_key(f.name, model_in))
     return out
 
 
@@ -581,7 +512,7 @@ class _SweepDriver:
 
 
 def _record_names() -> list[str]:
-    return sorted({prom for prom, _u, _p in OUTPUTS.values()})
+    return sorted({names.variable(names.SUMMARY_ECHOES.get(k, k)) for k in OUTPUTS})
 
 
 def _build_problem(config: CaseConfig, comm=None):
@@ -609,10 +540,10 @@ def run_group(cases: list[ResolvedCase], sql_path: Path, *, comm=None, parallel:
     import openmdao.api as om
     config = cases[0].structure_config
     prob = _build_problem(config, comm)
-    proms = sorted(cases[0].inputs)
-    for prom in proms:
-        prob.model.add_design_var(prom, units=_INPUT_VALUES[prom][0])
-    generator = om.ListGenerator([[(p, c.inputs[p]) for p in proms] for c in cases])
+    keys = sorted(cases[0].inputs)
+    for key in keys:
+        prob.model.add_design_var(names.variable(key), units=names.units(key))
+    generator = om.ListGenerator([[(names.variable(k), c.inputs[k]) for k in keys] for c in cases])
     options = {"run_parallel": True, "procs_per_model": 1} if parallel else {}
     driver = prob.driver = _SweepDriver.make(generator, on_case=on_case, **options)
     ro = driver.recording_options
@@ -704,11 +635,7 @@ def short_message(msg: str) -> str:
     return lines[-1] if lines else ""
 
 
-_PARTS = ("input", "vehicle", "first_stage", "upper_stage")  # the model's execution order
-# the part of OUTPUTS a failing discipline (components/errors.py) computes: it and the later
-# parts hold the previous case's values
-_FAILED_PART = {"vehicle": "vehicle", "aero": "first_stage", "first_stage_trajectory": "first_stage",
-                "upper_stage_trajectory": "upper_stage"}
+_PARTS = ("input",) + DISCIPLINES  # the model's execution order
 
 
 def _valid_parts(success: bool, msg: str) -> tuple[str, ...]:
@@ -724,7 +651,7 @@ def _valid_parts(success: bool, msg: str) -> tuple[str, ...]:
     discipline = discipline_from_traceback(msg)
     if discipline is None:
         return _PARTS[:1]
-    return _PARTS[:_PARTS.index(_FAILED_PART[discipline])]
+    return _PARTS[:_PARTS.index(discipline)]
 
 
 def _parse_counter(name: str) -> int:
@@ -749,10 +676,10 @@ def read_records(records: Path) -> dict[str, CaseRecord]:
                 continue
             try:
                 reader = om.CaseReader(str(path))
-                names = reader.list_cases("driver", recurse=False, out_stream=None)
+                case_names = reader.list_cases("driver", recurse=False, out_stream=None)
             except Exception:  # a file cut short before its metadata: it holds no case
                 continue
-            for name in names:
+            for name in case_names:
                 k = _parse_counter(name)
                 idx = k if meta.get("mode") != "parallel" else r + k * size
                 if idx >= len(ids):
@@ -764,9 +691,13 @@ def read_records(records: Path) -> dict[str, CaseRecord]:
                 ok = bool(case.success)
                 valid = _valid_parts(ok, case.msg)
                 vals = {}
-                for key, (prom, units, part) in OUTPUTS.items():
+                for key, part in OUTPUT_DISCIPLINES.items():
+                    source = names.SUMMARY_ECHOES.get(key, key)
+                    # a key that echoes a model input is valid in every record, even a failed one
+                    part = part if names.variable(source) in case.outputs else "input"
                     try:
-                        vals[key] = (float(np.asarray(case.get_val(prom, units=units)).ravel()[0])
+                        vals[key] = (float(np.asarray(case.get_val(names.variable(source),
+                                                                   units=names.units(key))).ravel()[0])
                                      if part in valid else math.nan)
                     except (KeyError, RuntimeError, ValueError, TypeError):
                         vals[key] = math.nan
@@ -898,15 +829,15 @@ class DoeResult:
         raise KeyError(f"no case labelled {label!r} in the sweep")
 
 
-def check_outputs(names) -> tuple[str, ...]:
-    names = tuple(names) or DEFAULT_OUTPUTS
-    bad = [n for n in names if n not in OUTPUTS]
+def check_outputs(wanted) -> tuple[str, ...]:
+    wanted = tuple(wanted) or DEFAULT_OUTPUTS
+    bad = [n for n in wanted if n not in OUTPUTS]
     if bad:
         import difflib
         hints = [f"{b!r} (did you mean {difflib.get_close_matches(b, OUTPUTS, n=1)[0]!r}?)"
                  if difflib.get_close_matches(b, OUTPUTS, n=1) else repr(b) for b in bad]
         raise DoeError(f"doe.outputs: unknown {', '.join(hints)}; allowed: {', '.join(OUTPUTS)}")
-    return names
+    return wanted
 
 
 def write_csv(result: DoeResult, path: Path) -> Path:

@@ -41,8 +41,9 @@ from pathlib import Path
 
 import openmdao.api as om
 
+from .. import names
 from ..case import CaseConfig, CaseError, dump_case, load_case, with_overrides
-from ..groups.mission import CONSTRAINTS, LIMITS, OBJECTIVES, Mission, resolve_design_variable
+from ..groups.mission import LIMITS, Mission, mission_names
 from ..reporting.summary import format_table, write_summary
 from .optimizer_drivers import (BackoffScipyOptimizeDriver, BookkeepingPyOptSparseDriver, IpoptDriver,
                                 OptimizationAborted)
@@ -51,10 +52,44 @@ from .optimizers import OptimizerChoice, resolve_optimizer
 # name, lower, upper, ref. Burn 1 of the upper stage must end climbing (flight-path angle
 # >= 0): then the coast rises straight to apogee, far from the 80 km floor below which the
 # analysis fails (a cut-off while descending coasts round through a low perigee).
-UNTIGHTENED = ("upper_stage_coast_floor_margin_km",)
-DEFAULT_CONSTRAINTS = (("downrange_at_landing_km", None, 0.0, 10.0),
-                       ("propellant_remaining_kg", 0.0, None, 10.0),
-                       ("upper_stage_cutoff_flight_path_angle_deg", 0.0, None, 5.0))
+# Every name is a key path (tsto_mdo.names): design variables are case keys, the objective
+# and the constraints summary keys.
+UNTIGHTENED = ("upper_stage.coast_floor_margin_km",)
+DEFAULT_CONSTRAINTS = (("return.downrange_at_landing_km", None, 0.0, 10.0),
+                       ("upper_stage.propellant_remaining_kg", 0.0, None, 10.0),
+                       ("upper_stage.cutoff_flight_path_angle_deg", 0.0, None, 5.0))
+
+
+def _unknown(what: str, name: str, allowed) -> CaseError:
+    import difflib
+    near = difflib.get_close_matches(name, list(allowed), n=1, cutoff=0.5)
+    hint = f"; did you mean '{near[0]}'?" if near else ""
+    return CaseError(f"{what}: '{name}' is not a key path the model has{hint} "
+                     f"(allowed: {', '.join(sorted(allowed))})")
+
+
+def resolve_design_variable(name: str, config: CaseConfig, inputs: set[str]) -> tuple[str, str | None, int | None]:
+    """A design variable (a case key path) -> (model input, units, list index or None).
+
+    ``inputs``: the case keys (``[i]`` templates) that are model inputs of the case's Mission."""
+    allowed = {p for p, *_ in names.case_leaves(config) if names.template(p) in inputs}
+    if name not in allowed:
+        raise _unknown("optimize.design_variables", name, allowed)
+    return names.variable(name), names.units(name), names.item_index(name)
+
+
+def resolve_output(what: str, name: str, outputs: set[str]) -> tuple[str, str | None]:
+    """An objective or constraint (a summary key path) -> (model output, units)."""
+    if names.variable(name) not in outputs:
+        raise _unknown(what, name, {k for k in _output_keys() if names.variable(k) in outputs})
+    return names.variable(name), names.units(name)
+
+
+def _output_keys() -> tuple[str, ...]:
+    """The summary keys the model computes (for the list of allowed names in an error)."""
+    from ..reporting.mission_summary import FLIGHT_KEYS
+    from ..groups.vehicle import VEHICLE_KEYS
+    return VEHICLE_KEYS + FLIGHT_KEYS
 
 
 @dataclass
@@ -101,15 +136,13 @@ def constraint_specs(config: CaseConfig) -> list[tuple[str, float | None, float 
         # the guidance keeps the coast above the floor itself (its optimum may cut off
         # descending, through a perigee on the floor); what remains is the margin, < 0
         # only where no steering can keep it
-        del specs["upper_stage_cutoff_flight_path_angle_deg"]
-        specs["upper_stage_coast_floor_margin_km"] = (0.0, None, 1.0)
+        del specs["upper_stage.cutoff_flight_path_angle_deg"]
+        specs["upper_stage.coast_floor_margin_km"] = (0.0, None, 1.0)
     for name, attr in LIMITS:
         limit = getattr(config.limits, attr)
         if limit > 0:
             specs[name] = (None, limit, limit)
     for c in config.optimize.constraints:
-        if c.name not in CONSTRAINTS:
-            raise CaseError(f"optimize.constraints: unknown name '{c.name}'; allowed: {', '.join(CONSTRAINTS)}")
         lo = None if c.lower == "none" else float(c.lower)
         up = None if c.upper == "none" else float(c.upper)
         if lo is None and up is None:
@@ -130,9 +163,10 @@ def build_optimization_problem(config: CaseConfig, recorder_path: str | Path | N
     choice = choice or resolve_optimizer(opt)
     if not opt.design_variables:
         raise CaseError("optimize.design_variables: the case names no design variables")
-    if opt.objective not in OBJECTIVES:
-        raise CaseError(f"optimize.objective = '{opt.objective}': allowed {', '.join(OBJECTIVES)}")
+    inputs, outputs = mission_names(config)
+    obj_path, obj_units = resolve_output("optimize.objective", opt.objective, outputs)
     specs = constraint_specs(config)
+    cons = {name: resolve_output("optimize.constraints", name, outputs) for name, *_ in specs}
     out = Path(out_dir) if out_dir is not None else Path(tempfile.mkdtemp(prefix="tsto_optimize_"))
     out.mkdir(parents=True, exist_ok=True)
     prob = om.Problem(model=Mission(config=config), reports=False, **({"comm": comm} if comm else {}))
@@ -140,11 +174,8 @@ def build_optimization_problem(config: CaseConfig, recorder_path: str | Path | N
     prob.driver = _make_driver(choice, out, opt.fd_step)
     seen: dict[str, list[int]] = {}
     for dv in opt.design_variables:
-        path, units, index, key = resolve_design_variable(dv.name)
+        path, units, index = resolve_design_variable(dv.name, config, inputs)
         steps = config.upper_stage.steering
-        if path.startswith("upper_stage:steering_") and index >= len(steps):
-            raise CaseError(f"optimize.design_variables '{dv.name}': the case has only "
-                            f"{len(steps)} upper_stage.steering steps")
         if path == "upper_stage:steering:end_flight_path_angle" and steps[index].end_flight_path_angle_deg == "none":
             raise CaseError(f"optimize.design_variables '{dv.name}': upper_stage.steering[{index}] "
                             "has no end_flight_path_angle_deg; give it a starting value in the case")
@@ -152,7 +183,7 @@ def build_optimization_problem(config: CaseConfig, recorder_path: str | Path | N
             raise CaseError(f"optimize.design_variables '{dv.name}': lower {dv.lower} >= upper {dv.upper}")
         for bound in (dv.lower, dv.upper):  # the optimizer may go anywhere in between
             try:
-                with_overrides(config, {key: bound})
+                with_overrides(config, {dv.name: bound})
             except (CaseError, ValueError) as exc:
                 raise CaseError(f"optimize.design_variables '{dv.name}': bound {bound} is outside "
                                 f"what the case allows ({exc})") from None
@@ -166,12 +197,11 @@ def build_optimization_problem(config: CaseConfig, recorder_path: str | Path | N
         idx = [t[0] for t in items]
         model.add_design_var(path, indices=idx, lower=[t[1].lower for t in items],
                              upper=[t[1].upper for t in items],
-                             units=resolve_design_variable(items[0][1].name)[1],
+                             units=names.units(items[0][1].name),
                              ref0=[t[2] for t in items], ref=[t[3] for t in items])
-    obj_path, obj_units = OBJECTIVES[opt.objective]
     model.add_objective(obj_path, units=obj_units, ref=opt.objective_ref)
     for name, lo, up, ref in specs:
-        path, units = CONSTRAINTS[name]
+        path, units = cons[name]
         # tightened by the optimizer's tolerance (module docstring), except the coast-floor
         # margin of a self-steering upper stage: its inner solve puts the coast on the floor
         # whenever the floor binds (margin 0 to 1e-6 m), so no outer step can buy slack there
@@ -192,8 +222,8 @@ def build_optimization_problem(config: CaseConfig, recorder_path: str | Path | N
 def _design_values(prob: om.Problem, config: CaseConfig) -> dict:
     out = {}
     for dv in config.optimize.design_variables:
-        path, units, index, key = resolve_design_variable(dv.name)
-        v = prob.get_val(path, units=units)
+        v = prob.get_val(names.variable(dv.name), units=names.units(dv.name))
+        index = names.item_index(dv.name)
         out[dv.name] = float(v[index] if index is not None else v[0])
     return out
 
@@ -202,8 +232,7 @@ def _worst_violation(prob: om.Problem, config: CaseConfig) -> float:
     """Largest constraint violation, each divided by its ref (0 when feasible)."""
     worst = 0.0
     for name, lo, up, ref in constraint_specs(config):
-        path, units = CONSTRAINTS[name]
-        v = float(prob.get_val(path, units=units)[0])
+        v = float(prob.get_val(names.variable(name), units=names.units(name))[0])
         if lo is not None:
             worst = max(worst, (lo - v) / ref)
         if up is not None:
@@ -225,8 +254,7 @@ def _best_design(history: list[dict], config: CaseConfig) -> tuple[dict | None, 
 
 def optimized_config(config: CaseConfig, design: dict) -> CaseConfig:
     """The case with the design variables at ``design`` (validated like any case)."""
-    keys = {resolve_design_variable(name)[3]: value for name, value in design.items()}
-    return with_overrides(config, keys)
+    return with_overrides(config, dict(design))  # design-variable names are case keys
 
 
 def optimize(path_or_config, out_dir: str | Path | None = None, *, verbose: bool = True,
@@ -246,7 +274,7 @@ def optimize(path_or_config, out_dir: str | Path | None = None, *, verbose: bool
                                       out_dir=work, choice=choice, comm=comm)
     history: list[dict] = []
     t0 = time.perf_counter()
-    obj_path, obj_units = OBJECTIVES[config.optimize.objective]
+    obj_path, obj_units = names.variable(config.optimize.objective), names.units(config.optimize.objective)
 
     def on_evaluation(failed=None):
         row = {"evaluation": len(history) + 1, "time_s": time.perf_counter() - t0, "failed": failed}
@@ -266,8 +294,8 @@ def optimize(path_or_config, out_dir: str | Path | None = None, *, verbose: bool
     driver = prob.driver
     driver.on_evaluation = on_evaluation
     if verbose:
-        names = ", ".join(dv.name for dv in config.optimize.design_variables)
-        print(f"tsto optimize {config.case.name}: {choice.label} over {names}", flush=True)
+        dvs = ", ".join(dv.name for dv in config.optimize.design_variables)
+        print(f"tsto optimize {config.case.name}: {choice.label} over {dvs}", flush=True)
     try:
         converged = bool(prob.run_driver().success)
     except OptimizationAborted as exc:

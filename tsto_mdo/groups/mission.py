@@ -37,10 +37,11 @@ from typing import Any, NamedTuple
 import numpy as np
 import openmdao.api as om
 
+from .. import names
 from ..aero.tables import alpha_grid, mach_grids
 from ..case import CaseConfig, CaseError
 from ..components.aero import Aerodynamics
-from ..components.case_io import set_case_input_defaults
+from ..components.case_io import case_input_keys, set_case_input_defaults
 from ..components.errors import raise_as_discipline
 from ..components.first_stage_trajectory import FirstStageTrajectoryComp
 from ..components.upper_stage_trajectory import UpperStageTrajectory
@@ -172,6 +173,16 @@ def _time_compute(comp, label: str, timing: dict, completed: dict):
             timing[label] += time.perf_counter() - t0
 
     setattr(comp, attr, timed)
+
+
+def mission_names(config: CaseConfig) -> tuple[dict, set[str]]:
+    """(case keys, as ``[i]`` templates, that are inputs of the case's Mission -> their value
+    rule or None; promoted output names): what a design variable, DOE factor, objective or
+    constraint may name. Asked of the model itself (one set-up, no run), so no list is kept
+    by hand."""
+    prob = om.Problem(model=Mission(config=config), reports=False)
+    prob.setup(check=False)
+    return case_input_keys(prob.model), set(names.model_names(prob, "output"))
 
 
 def build_mission_problem(config: CaseConfig, *, recorder_path: str | Path | None = None,

@@ -229,6 +229,11 @@ _FIRST_STAGE_KEYS = ("fuselage_length_m", "fuselage_diameter_m", "fuselage_heigh
                      "fuselage_volume_m3", "fuselage_base_area_m2", "wing_area_m2", "wing_span_m",
                      "wing_aspect_ratio")
 _UPPER_STAGE_KEYS = ("payload_mass_kg", "length_m", "diameter_m")
+VEHICLE_KEYS = (tuple(f"{st}.{k}" for st in STAGES for k in _STAGE_KEYS)
+                + tuple(f"first_stage.mass_breakdown_kg.{row}" for row in FIRST_STAGE_ROWS)
+                + tuple(f"upper_stage.mass_breakdown_kg.{row}" for row in UPPER_STAGE_ROWS)
+                + tuple(f"first_stage.{k}" for k in _FIRST_STAGE_KEYS)
+                + tuple(f"upper_stage.{k}" for k in _UPPER_STAGE_KEYS))
 
 
 def vehicle_summary(prob: om.Problem, config: CaseConfig, path: str = "") -> dict:
@@ -240,11 +245,7 @@ def vehicle_summary(prob: om.Problem, config: CaseConfig, path: str = "") -> dic
     propellant mass fractions (fractions, not percent); ``mass_loop``: solver iterations
     and residual.
     """
-    keys = [f"{st}.{k}" for st in STAGES for k in _STAGE_KEYS]
-    keys += [f"first_stage.mass_breakdown_kg.{row}" for row in FIRST_STAGE_ROWS]
-    keys += [f"upper_stage.mass_breakdown_kg.{row}" for row in UPPER_STAGE_ROWS]
-    keys += [f"first_stage.{k}" for k in _FIRST_STAGE_KEYS] + [f"upper_stage.{k}" for k in _UPPER_STAGE_KEYS]
-    out = names.nest({k: names.read(prob, k, path) for k in keys})
+    out = names.nest({k: names.read(prob, k, path) for k in VEHICLE_KEYS})
     fs, us = out["first_stage"], out["upper_stage"]
     fs["fuselage_layout"] = config.first_stage.fuselage.layout
     return {"case": config.case.name, "first_stage": fs, "upper_stage": us,

@@ -56,6 +56,17 @@ UPPER_STAGE_KEYS = tuple(f"upper_stage.{k}" for k in (
     "launch_azimuth_deg.relative", "coast_floor_margin_km", "min_altitude_km", "cutoff_flight_path_angle_deg"))
 STEERING_LAW_KEYS = ("upper_stage.steering_law.pitch_at_staging_deg",
                      "upper_stage.steering_law.pitch_300_s_after_staging_deg")
+FLIGHT_KEYS = AERO_KEYS + STAGING_KEYS + FIRST_STAGE_BUDGET + RETURN_KEYS + UPPER_STAGE_KEYS + STEERING_LAW_KEYS
+
+
+def keys_by_discipline() -> dict[str, tuple[str, ...]]:
+    """The summary keys each discipline computes, in the model's execution order
+    (tsto_mdo.groups.mission.DISCIPLINES): a DOE drops those of a failed discipline and
+    of the ones after it, which hold a previous case's values."""
+    from ..groups.vehicle import VEHICLE_KEYS
+    return {"vehicle": VEHICLE_KEYS, "aero": AERO_KEYS,
+            "first_stage_trajectory": STAGING_KEYS + FIRST_STAGE_BUDGET + RETURN_KEYS,
+            "upper_stage_trajectory": UPPER_STAGE_KEYS}
 FLAGS = ("return.returns_to_runway", "upper_stage.orbit.reached")  # 0/1 outputs, booleans in the summary
 
 
