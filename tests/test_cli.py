@@ -65,8 +65,9 @@ def test_bad_case_exit_code_2_for_every_command(tmp_path, capsys):
         assert "mission.orbit_altitude_km = 50" in capsys.readouterr().err
 
 
-def test_driver_module_runs_as_a_script(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "tsto_mdo.drivers.run_case", str(BASELINE), "--vehicle-only",
+def test_cli_module_runs_as_a_script(tmp_path):
+    # the command line is tsto_mdo.cli alone (the drivers do not import it: tests/test_import_graph.py)
+    proc = subprocess.run([sys.executable, "-m", "tsto_mdo.cli", "vehicle", str(BASELINE),
                            "--out", str(tmp_path)], capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert json.loads((tmp_path / "summary.json").read_text())["case"] == "baseline"

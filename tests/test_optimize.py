@@ -15,7 +15,7 @@ import pytest
 from tsto_mdo.case import CaseError, dump_case, load_case
 from tsto_mdo.cli import main as cli_main
 from tsto_mdo.drivers.optimize import build_optimization_problem, optimize
-from tsto_mdo.drivers.optimizer_drivers import (BackoffScipyOptimizeDriver, BookkeepingPyOptSparseDriver,
+from tsto_mdo.optimizer_drivers import (BackoffScipyOptimizeDriver, BookkeepingPyOptSparseDriver,
                                                 IpoptDriver, OptimizationAborted)
 from tsto_mdo.drivers.optimizers import resolve_optimizer
 

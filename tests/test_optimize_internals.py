@@ -1,6 +1,6 @@
 """The OpenMDAO internals the optimizer drivers rely on (issue 14): fails when they change.
 
-OpenMDAO has no public API for writing drivers; tsto_mdo/drivers/optimizer_drivers.py lists
+OpenMDAO has no public API for writing drivers; tsto_mdo/optimizer_drivers.py lists
 what it uses in OPENMDAO_INTERNALS and pyproject.toml pins the versions this was tested with.
 A new OpenMDAO that renames or reshapes any of it fails here, before an optimisation
 silently misbehaves."""
@@ -17,7 +17,7 @@ import openmdao.api as om
 import pytest
 from openmdao.core.driver import Driver
 
-from tsto_mdo.drivers.optimizer_drivers import (OPENMDAO_INTERNALS, OPENMDAO_SETUP_ATTRIBUTES,
+from tsto_mdo.optimizer_drivers import (OPENMDAO_INTERNALS, OPENMDAO_SETUP_ATTRIBUTES,
                                                 BackoffScipyOptimizeDriver)
 
 ROOT = Path(__file__).resolve().parents[1]

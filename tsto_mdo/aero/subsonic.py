@@ -34,18 +34,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..environment.atmosphere import atmosphere
 from ..physics import friction as fr
 from ..physics.base_drag import subsonic_base_drag
 from ..physics.planform import panel_stations, sweep_at_fraction, vertical_tail_properties
 from ..physics.suction import drag_with_suction, wing_suction_fraction
 from .backend import get_backend
 from .polar import VortexLatticeBackend, check_subsonic_mach
+from .reynolds import DEFAULT_REFERENCE_ALTITUDE_M, REYNOLDS_MIN_MACH, reference_reynolds_per_m  # noqa: F401
 from .geometry import AeroGeometry
 from .table import max_lift_to_drag
 
-DEFAULT_REFERENCE_ALTITUDE_M = 10_000.0
-REYNOLDS_MIN_MACH = 0.1  # speed floor of the reference Reynolds number
 SUCTION_SECTIONS_PER_PANEL = 12  # spanwise sections for K_T (midpoint rule)
 
 
@@ -73,12 +71,6 @@ class SubsonicResult:
     def max_lift_to_drag(self):
         """Per Mach: (alpha [deg] of max L/D, max L/D) over alpha > 0 of the grid."""
         return max_lift_to_drag(self.alpha_deg, self.cl, self.cd)
-
-
-def reference_reynolds_per_m(mach, altitude_m=DEFAULT_REFERENCE_ALTITUDE_M):
-    """Re per metre at the reference condition: rho a max(M, 0.1) / mu at ``altitude_m``."""
-    atm = atmosphere(np.asarray(altitude_m, float))
-    return atm.rho * atm.a * np.maximum(np.asarray(mach, float), REYNOLDS_MIN_MACH) / atm.mu
 
 
 def friction_drag(geom: AeroGeometry, mach, reynolds_per_m,

@@ -294,7 +294,7 @@ class VSPAeroBackend:
     def _reynolds_cref(self, geom: AeroGeometry, mach: np.ndarray) -> float:
         """Reynolds number on c_ref of the lattice run (its CDo is not used): the project's
         reference condition (``reference_altitude_m``) at the middle Mach of the call."""
-        from .subsonic import reference_reynolds_per_m
+        from .reynolds import reference_reynolds_per_m
 
         re_m = reference_reynolds_per_m(float(np.median(mach)), self.reference_altitude_m)
         return float(re_m) * geom.planform.mac
@@ -362,7 +362,7 @@ class VSPAeroBackend:
                         reynolds_cref=model["reynolds_cref"])
         out = np.array([self._cache[(key, float(v))] for v in m])
         if self.friction == "vspaero":
-            from .subsonic import reference_reynolds_per_m
+            from .reynolds import reference_reynolds_per_m
             info["cd_friction"] = out[:, 3].copy()  # whole-vehicle viscous CDo, on S_ref
             info["friction_reynolds_cref"] = (np.atleast_1d(reference_reynolds_per_m(
                 m, self.reference_altitude_m)) * geom.planform.mac)
@@ -374,7 +374,7 @@ class VSPAeroBackend:
         each Mach's reference Reynolds number. VSPAERO's CDo depends on the Reynolds number
         only (identical to every digit at M 0.3 and 0.6), and a Reynolds list multiplies
         its cases, so one call runs one Mach over the per-Mach Reynolds numbers."""
-        from .subsonic import reference_reynolds_per_m
+        from .reynolds import reference_reynolds_per_m
 
         re = np.atleast_1d(reference_reynolds_per_m(mach, self.reference_altitude_m)) * geom.planform.mac
         cols, _, _ = self._run(geom, np.array([float(np.median(mach))]), alphas_deg=(0.0,),

@@ -3,24 +3,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
-from ..reporting.summary import format_table
-
-
-def aero_summary(table) -> dict:
-    """The Contract 2 ``aero`` keys from an AeroTable."""
-    alpha_opt, ld_max = table.max_lift_to_drag()
-    sub = table.mach < 1.0
-    k_sub = int(np.argmax(np.where(sub, ld_max, -np.inf)))
-    ld_03 = float(np.interp(0.3, table.mach, ld_max))
-    return {
-        "max_lift_to_drag_subsonic": float(ld_max[k_sub]),
-        "max_lift_to_drag_subsonic_mach": float(table.mach[k_sub]),
-        "max_lift_to_drag_mach_0_3": ld_03,
-        "alpha_max_lift_to_drag_mach_0_3_deg": float(np.interp(0.3, table.mach, alpha_opt)),
-        "reference_area_m2": float(table.s_ref),
-    }
+# aero_summary: in reporting (the mission summary uses it too), imported here for `tsto aero`
+from ..reporting.summary import aero_summary, format_table
 
 
 def aero_for_case(config, out_dir: str | Path | None = None):

@@ -68,7 +68,7 @@ from ..components.errors import discipline_from_traceback
 from ..groups.mission import DESIGN_VARIABLES
 from ..outdir import atomic_write_text, output_lock
 from ..physics.checks import require_positive
-from . import doe_worker
+from . import processes
 
 
 class DoeError(ValueError):
@@ -143,8 +143,6 @@ DEFAULT_OUTPUTS = (
     "upper_stage.propellant_remaining_kg", "return.effective_gliding_range_km",
     "return.downrange_at_landing_km", "return.peak_heat_flux_kW_m2",
 )
-# the feasible region of the contour maps: back on the runway and in orbit
-FEASIBILITY = ("return.returns_to_runway", "upper_stage.orbit.reached")
 
 # --------------------------------------------------------------------------- factors
 DERIVED = ("wing.aspect_ratio_factor", "wing.area_factor")
@@ -647,7 +645,7 @@ def run_cases(config: CaseConfig, planned: list[PlannedCase], records: Path, att
     if config.doe.each_case != "evaluate":  # one optimisation per point, not a DOEDriver
         from .doe_close import closure_guidance, run_closed_cases
         run_closed_cases([r for r in resolved if not r.error], records, attempt, rank=rank, on_case=on_case,
-                         comm=comm, guidance=closure_guidance(config.doe))
+                         comm=comm, guidance=closure_guidance(config.doe), outputs=tuple(OUTPUTS))
         return failed_setup
     for g, (skey, cases) in enumerate(_group([r for r in resolved if not r.error]).items()):
         stem = f"{attempt}-g{g:03d}-{skey}-r{rank}"
@@ -1002,19 +1000,19 @@ def stop_orphans(out: Path, grace_s: float = 10.0) -> list[int]:
             info = json.loads(f.read_text())
         except (OSError, ValueError):
             info = {}
-        if info and doe_worker.is_running(info):
+        if info and processes.is_running(info):
             alive.append(info)
-        elif info and info.get("host") != doe_worker.hostname():
+        elif info and info.get("host") != processes.hostname():
             print(f"tsto doe: warning: rank pid {info.get('pid')} of an earlier sweep of {out} ran on "
                   f"{info.get('host')} and cannot be checked from here", file=sys.stderr)
     for info in alive:
         with contextlib.suppress(OSError):
             os.kill(info["pid"], signal.SIGTERM)
     deadline = time.monotonic() + grace_s
-    while any(doe_worker.is_running(i) for i in alive) and time.monotonic() < deadline:
+    while any(processes.is_running(i) for i in alive) and time.monotonic() < deadline:
         time.sleep(0.1)
     for info in alive:
-        if doe_worker.is_running(info):
+        if processes.is_running(info):
             with contextlib.suppress(OSError):
                 os.kill(info["pid"], signal.SIGKILL)
     if alive:
@@ -1063,7 +1061,7 @@ def _sweep(config, plan, outputs, out: Path, t0: float, *, procs, fresh, hostfil
     result.csv_path = write_csv(result, out / "results.csv")
     if config.doe.each_case != "evaluate" and not interrupted:
         from .doe_close import rerun_best
-        result.best = rerun_best(config, result, out / "best")
+        result.best = rerun_best(config, result, out / "best", resolve_case)
     if plots and not interrupted:
         from ..reporting.doe_plots import plot_doe
         result.plots = plot_doe(result, config, out / "plots")
@@ -1080,12 +1078,12 @@ def _run_mpi(config, out: Path, pending, attempt, procs, hostfile, mpirun_args, 
     _write_json_atomic(job, {"source": config.source, "attempt": attempt,
                              "raw_config": to_dict(config) if not config.source else None,
                              "cases": [dataclasses.asdict(p) for p in pending],
-                             # each rank exits when this process is gone (doe_worker.watch_parent)
-                             "parent": doe_worker.process_info(os.getpid())})
+                             # each rank exits when this process is gone (processes.watch_parent)
+                             "parent": processes.process_info(os.getpid())})
     cmd = _mpirun_command(procs, hostfile, tuple(mpirun_args)) + [
         sys.executable, "-m", "tsto_mdo.drivers.doe_worker", str(out), attempt]
     proc = subprocess.Popen(cmd, env=mpi_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            preexec_fn=doe_worker.die_with_parent(os.getpid()))
+                            preexec_fn=processes.die_with_parent(os.getpid()))
     log = out / f"mpirun-{attempt}.log"
     try:
         import threading

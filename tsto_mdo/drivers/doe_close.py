@@ -33,13 +33,15 @@ def _lookup(summary: dict, dotted: str) -> float:
     return float(node) if isinstance(node, (int, float)) else math.nan
 
 
-def closed_point_record(case_id: str, resolved, comm=None, guidance: str | None = None) -> dict:
-    """Close one resolved DOE point; the JSON record (never raises for an analysis failure)."""
+def closed_point_record(case_id: str, resolved, outputs, comm=None, guidance: str | None = None) -> dict:
+    """Close one resolved DOE point; the JSON record (never raises for an analysis failure).
+
+    ``outputs``: the summary keys recorded (the DOE's ``OUTPUTS``; passed in, so that this
+    module and :mod:`tsto_mdo.drivers.doe`, which calls it, do not import each other)."""
     import openmdao.api as om
 
     from ..case import CaseError
     from .close import close
-    from .doe import OUTPUTS
     try:
         res = close(resolved.full_config, None, verbose=False, comm=comm, guidance=guidance)
     except (om.AnalysisError, CaseError, ValueError, RuntimeError) as exc:
@@ -57,7 +59,7 @@ def closed_point_record(case_id: str, resolved, comm=None, guidance: str | None 
     for row in summary.get("constraints", []):
         extra[f"closure.margin.{row['name']}"] = row["margin"]
     return {"case_id": case_id, "success": not error, "message": error or "",
-            "outputs": {k: _lookup(summary, k) for k in OUTPUTS}, "extra": extra}
+            "outputs": {k: _lookup(summary, k) for k in outputs}, "extra": extra}
 
 
 def _append(path: Path, record: dict) -> None:
@@ -67,13 +69,14 @@ def _append(path: Path, record: dict) -> None:
         os.fsync(fh.fileno())
 
 
-def run_closed_cases(resolved: list, records: Path, attempt: str, *, rank: int = 0,
+def run_closed_cases(resolved: list, records: Path, attempt: str, *, outputs, rank: int = 0,
                      on_case=None, comm=None, guidance: str | None = None) -> None:
     """Close this rank's resolved points one by one, each recorded as soon as it is done
-    (``comm``: the rank's own communicator under MPI, COMM_SELF)."""
+    (``comm``: the rank's own communicator under MPI, COMM_SELF; ``outputs``: the summary
+    keys recorded)."""
     path = records / (attempt + CLOSED_SUFFIX.format(rank=rank))
     for r in resolved:
-        rec = closed_point_record(r.planned.case_id, r, comm=comm, guidance=guidance)
+        rec = closed_point_record(r.planned.case_id, r, outputs, comm=comm, guidance=guidance)
         _append(path, rec)
         if on_case is not None:
             on_case(bool(rec["success"]))
@@ -108,10 +111,10 @@ def count_closed(records: Path, attempt: str) -> tuple[int, int]:
     return len(recs), sum(1 for r in recs if not r["success"])
 
 
-def rerun_best(config, result, out_dir: Path) -> dict | None:
-    """Close the best closed point of a sweep again, writing its full output into ``out_dir``."""
+def rerun_best(config, result, out_dir: Path, resolve_case) -> dict | None:
+    """Close the best closed point of a sweep again, writing its full output into ``out_dir``
+    (``resolve_case``: the DOE's, planned point -> resolved case)."""
     from .close import close
-    from .doe import resolve_case
     rows = [r for r in result.rows() if r.get("closure.status") == "closed"]
     if not rows:
         return None

@@ -26,14 +26,12 @@ previous state to ~1e-12, which the event-driven trajectories amplify to ~1 m of
 downrange between repeated runs of one design, about the tightening. An optimum that lands
 on the wrong side in its re-run is reported as not converged, never as a success.)
 
-Every driver (:mod:`tsto_mdo.drivers.optimizer_drivers`) reports each evaluation, so all
+Every driver (:mod:`tsto_mdo.optimizer_drivers`) reports each evaluation, so all
 of them get the same history CSV, convergence plot, failure count and best-feasible
 selection (the model's last state may be a line-search or failed point).
 """
 from __future__ import annotations
 
-import argparse
-import sys
 import tempfile
 import time
 from dataclasses import dataclass, field
@@ -44,7 +42,7 @@ import openmdao.api as om
 from ..case import CaseConfig, CaseError, dump_case, load_case, with_overrides
 from ..groups.mission import CONSTRAINTS, LIMITS, OBJECTIVES, Mission, resolve_design_variable
 from ..reporting.summary import format_table, write_summary
-from .optimizer_drivers import (BackoffScipyOptimizeDriver, BookkeepingPyOptSparseDriver, IpoptDriver,
+from ..optimizer_drivers import (BackoffScipyOptimizeDriver, BookkeepingPyOptSparseDriver, IpoptDriver,
                                 OptimizationAborted)
 from .optimizers import OptimizerChoice, resolve_optimizer
 
@@ -356,15 +354,3 @@ def _write_history(history: list[dict], path: Path) -> None:
         for row in history:
             fh.write(",".join("" if row.get(k) is None else str(row.get(k)) for k in keys) + "\n")
 
-
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description="Optimise one tsto-mdo case")
-    parser.add_argument("case")
-    parser.add_argument("--out")
-    args = parser.parse_args(argv)
-    from ..cli import main as cli_main
-    return cli_main(["optimize", args.case] + (["--out", args.out] if args.out else []))
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,12 +1,11 @@
 """Single-case drivers: vehicle sizing, aerodynamic tables, the whole mission.
 
-Usable three ways: ``tsto run CASE``, ``python -m tsto_mdo.drivers.run_case CASE`` and
-``run_case(path_or_config)`` from a user's script (returns a :class:`Result`).
+Usable two ways: ``tsto run CASE`` (or ``python -m tsto_mdo.cli run CASE``) and
+``run_case(path_or_config)`` from a user's script (returns a :class:`Result`). The command
+line lives in :mod:`tsto_mdo.cli` only, so that the drivers never import it.
 """
 from __future__ import annotations
 
-import argparse
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -137,17 +136,3 @@ def write_n2(path_or_config, out_dir: str | Path) -> Path:
     om.n2(prob, outfile=str(path), show_browser=False)
     return path
 
-
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description="Run one tsto-mdo case")
-    parser.add_argument("case")
-    parser.add_argument("--out")
-    parser.add_argument("--vehicle-only", action="store_true")
-    args = parser.parse_args(argv)
-    from ..cli import main as cli_main
-    return cli_main(["vehicle" if args.vehicle_only else "run", args.case]
-                    + (["--out", args.out] if args.out else []))
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,7 +1,7 @@
 """Plots of a DOE sweep: each output against each factor, and contour maps of two-factor sweeps.
 
 The contour maps shade the feasible region: the first stage returns to the runway and the
-upper stage reaches the target orbit (``tsto_mdo.drivers.doe.FEASIBILITY``).
+upper stage reaches the target orbit (:data:`FEASIBILITY`, keys of the DOE's outputs).
 """
 from __future__ import annotations
 
@@ -10,6 +10,9 @@ import re
 from pathlib import Path
 
 import numpy as np
+
+# the feasible region of the contour maps: back on the runway and in orbit
+FEASIBILITY = ("return.returns_to_runway", "upper_stage.orbit.reached")
 
 
 def _mpl():
@@ -38,7 +41,6 @@ def _pretty(name: str) -> str:
 def feasible(row: dict) -> bool:
     """Returns to the runway and reaches orbit (a failed case is not feasible); a point of a
     closed sweep: its closure succeeded."""
-    from ..drivers.doe import FEASIBILITY
     if "closure.status" in row:
         return row["closure.status"] == "closed"
     return row["status"] == "ok" and all((row.get(k) or 0.0) > 0.5 for k in FEASIBILITY)

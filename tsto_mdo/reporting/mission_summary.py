@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 
 from ..groups.mission import LIMITS, mission_results
-from .summary import format_stage_columns, format_table, vehicle_report
+from .summary import aero_summary, format_stage_columns, format_table, vehicle_report
 
 
 def constraint_table(summary: dict, config) -> list[dict]:
@@ -38,7 +38,6 @@ def constraint_table(summary: dict, config) -> list[dict]:
 
 def mission_summary(prob, config, *, error: str | None = None, wall_time: float | None = None) -> dict:
     """Every key of Contract 2 (DESIGN.md) that the run computed."""
-    from ..drivers.aero_tables import aero_summary
     from ..groups.vehicle import vehicle_summary
 
     summary: dict = {"case": config.case.name}

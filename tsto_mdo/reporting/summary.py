@@ -64,6 +64,21 @@ def _fmt(value: Any) -> str:
     return str(value)
 
 
+def aero_summary(table) -> dict:
+    """The Contract 2 ``aero`` keys from an AeroTable."""
+    alpha_opt, ld_max = table.max_lift_to_drag()
+    sub = table.mach < 1.0
+    k_sub = int(np.argmax(np.where(sub, ld_max, -np.inf)))
+    ld_03 = float(np.interp(0.3, table.mach, ld_max))
+    return {
+        "max_lift_to_drag_subsonic": float(ld_max[k_sub]),
+        "max_lift_to_drag_subsonic_mach": float(table.mach[k_sub]),
+        "max_lift_to_drag_mach_0_3": ld_03,
+        "alpha_max_lift_to_drag_mach_0_3_deg": float(np.interp(0.3, table.mach, alpha_opt)),
+        "reference_area_m2": float(table.s_ref),
+    }
+
+
 def format_table(title: str, rows: list[tuple[str, Any]] | dict[str, Any], width: int = 44) -> str:
     """A titled two-column table."""
     items = list(rows.items()) if isinstance(rows, dict) else rows

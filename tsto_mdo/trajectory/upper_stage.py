@@ -535,6 +535,7 @@ def fly_dymos_mode(state: InPlaneState, m0: float, m_burnout: float, thrust: Sta
     """guidance = "dymos": the optimal-control reference of upper_stage_dymos.py (imported
     only here: it needs dymos, an optional dependency)."""
     try:
+        # import-graph: the optional Dymos reference builds on this module's flight and may be absent
         from .upper_stage_dymos import fly_dymos
         res = fly_dymos(state, m0, m_burnout, thrust, orbit_altitude, coast_floor_altitude, **kwargs)
     except ModuleNotFoundError as exc:

@@ -36,7 +36,7 @@ states, so the delta-V budget ideal = flight + gravity + steering holds to the
 collocation's round-off.
 
 Transcription: Radau pseudospectral (Dymos), compressed. Optimizer: IPOPT through the
-project's cyipopt driver (:class:`tsto_mdo.drivers.optimizer_drivers.IpoptDriver`, PyPI
+project's cyipopt driver (:class:`tsto_mdo.optimizer_drivers.IpoptDriver`, PyPI
 ``cyipopt-wheels``, so CI has it too) when cyipopt is importable, else SLSQP
 (ScipyOptimizeDriver); the result says which. The initial guess is the
 cheapest of a few step-steering flights of :func:`fly_from_state` (milliseconds each).
@@ -195,9 +195,9 @@ def ipopt_available() -> bool:
 def _driver(optimizer: str | None):
     use_ipopt = ipopt_available() if optimizer is None else optimizer == "IPOPT"
     if use_ipopt:
-        # the project's cyipopt driver (no pyOptSparse needed); imported here, where it is
-        # used, because the drivers package sits above the trajectories
-        from ..drivers.optimizer_drivers import IpoptDriver
+        # the project's cyipopt driver (no pyOptSparse needed; a base module of the package,
+        # below the trajectories); imported here, where it is used: it needs cyipopt
+        from ..optimizer_drivers import IpoptDriver
         drv = IpoptDriver()
         # mostly the settings the Dymos documentation suggests for pseudospectral problems
         drv.opt_settings.update({"print_level": PRINT_LEVEL,

@@ -1,5 +1,9 @@
 """OpenMDAO drivers of `tsto optimize`, one bookkeeping for all of them.
 
+A base module of the package (it imports nothing of tsto_mdo), so that the trajectories'
+optimal-control reference (trajectory/upper_stage_dymos.py) uses the IPOPT driver without
+importing the drivers package above it.
+
 - :class:`BackoffScipyOptimizeDriver`: SciPy (SLSQP, COBYLA) through ``om.ScipyOptimizeDriver``;
 - :class:`IpoptDriver`: IPOPT through ``cyipopt`` directly (no pyOptSparse);
 - :class:`BookkeepingPyOptSparseDriver`: any pyOptSparse optimizer.
