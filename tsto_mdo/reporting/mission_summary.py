@@ -67,6 +67,8 @@ def keys_by_discipline() -> dict[str, tuple[str, ...]]:
     return {"vehicle": VEHICLE_KEYS, "aero": AERO_KEYS,
             "first_stage_trajectory": STAGING_KEYS + FIRST_STAGE_BUDGET + RETURN_KEYS,
             "upper_stage_trajectory": UPPER_STAGE_KEYS}
+
+
 FLAGS = ("return.returns_to_runway", "upper_stage.orbit.reached")  # 0/1 outputs, booleans in the summary
 
 
