@@ -16,7 +16,7 @@ CASES = Path(__file__).resolve().parents[1] / "cases"
 def test_closure_variables_of_the_baseline():
     config = load_case(CASES / "baseline.toml")
     dvs = {d["name"]: (d["lower"], d["upper"]) for d in closure_design_variables(config)}
-    assert dvs["staging_flight_path_angle_deg"] == (60.0, 88.0)
+    assert dvs["trajectory.staging_flight_path_angle_deg"] == (60.0, 88.0)
     assert dvs["first_stage.propellant_mass_kg"] == pytest.approx((19500.0, 40500.0))
     assert dvs["upper_stage.propellant_mass_kg"] == pytest.approx((3900.0, 8100.0))
     # the baseline flies alpha steps (-35 deg for 170 s, 10 deg for 400 s): they are free too

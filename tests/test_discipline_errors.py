@@ -45,9 +45,11 @@ def _failure(discipline: str, wrap_group: bool) -> tuple[BaseException, str]:
 
 @pytest.mark.parametrize("discipline, wrap_group, cls, valid", [
     ("vehicle", True, VehicleAnalysisError, ("input",)),
-    ("first_stage_trajectory", False, FirstStageAnalysisError, ("input", "vehicle")),
+    # the disciplines that ran before the failing one keep their figures (the aero table's too)
+    ("first_stage_trajectory", False, FirstStageAnalysisError, ("input", "vehicle", "aero")),
     ("aero", False, DisciplineAnalysisError, ("input", "vehicle")),
-    ("upper_stage_trajectory", False, UpperStageAnalysisError, ("input", "vehicle", "first_stage")),
+    ("upper_stage_trajectory", False, UpperStageAnalysisError,
+     ("input", "vehicle", "aero", "first_stage_trajectory")),
 ])
 def test_wrapped_error_names_its_discipline_and_sets_the_stale_parts(discipline, wrap_group, cls, valid):
     exc, text = _failure(discipline, wrap_group)
@@ -65,7 +67,7 @@ def test_other_failures_keep_only_the_inputs():
         text = traceback.format_exc()
     assert discipline_from_traceback(text) is None
     assert _valid_parts(False, text) == ("input",)
-    assert _valid_parts(True, "") == ("input", "vehicle", "first_stage", "upper_stage")
+    assert _valid_parts(True, "") == ("input", "vehicle", "aero", "first_stage_trajectory", "upper_stage_trajectory")
     assert discipline_from_traceback("") is None
 
 

@@ -60,7 +60,7 @@ def test_plan_and_derived_planform_factors(tmp_path):
     p0 = cfg.first_stage.wing.panels[0]
     case = next(p for p in plan if p.factors["wing.aspect_ratio_factor"] == 1.1)
     r = resolve_case(cfg, case)
-    span, cr, ct = (r.inputs[k][0] for k in ("first_stage:wing:panels:span", "first_stage:wing:panels:root_chord", "first_stage:wing:panels:tip_chord"))
+    span, cr, ct = (r.inputs[k][0] for k in (f"first_stage.wing.panels[i].{k}" for k in ("span_m", "root_chord_m", "tip_chord_m")))
     area0 = p0.span_m * (p0.root_chord_m + p0.tip_chord_m) / 2
     area = span * (cr + ct) / 2
     assert area == pytest.approx(area0, rel=1e-12)
@@ -69,7 +69,7 @@ def test_plan_and_derived_planform_factors(tmp_path):
     s_cfg = load_case(_write(tmp_path, "area", '[doe]\ngenerator = "list"\n[[doe.factors]]\nname = "wing.area_factor"\n'
                                                  '[[doe.cases]]\nvalues = [1.2]\n'))
     r = resolve_case(s_cfg, make_plan(s_cfg)[0])
-    span, cr, ct = (r.inputs[k][0] for k in ("first_stage:wing:panels:span", "first_stage:wing:panels:root_chord", "first_stage:wing:panels:tip_chord"))
+    span, cr, ct = (r.inputs[k][0] for k in (f"first_stage.wing.panels[i].{k}" for k in ("span_m", "root_chord_m", "tip_chord_m")))
     assert span * (cr + ct) / 2 == pytest.approx(1.2 * area0, rel=1e-12)
     assert span**2 / (span * (cr + ct) / 2) == pytest.approx(p0.span_m**2 / area0, rel=1e-12)
 

@@ -21,7 +21,7 @@ name = "closed_four"
 max_iterations = 4
 fd_form = "forward"
 [[optimize.design_variables]]
-name = "staging_flight_path_angle_deg"
+name = "trajectory.staging_flight_path_angle_deg"
 lower = 70
 upper = 86
 [doe]
@@ -62,7 +62,7 @@ def test_each_point_is_closed(uninterrupted):
     assert len(rows) == 4
     for row in rows:
         assert row["closure.status"] in ("closed", "cannot close")
-        assert 70.0 <= row["closure.staging_flight_path_angle_deg"] <= 86.0
+        assert 70.0 <= row["closure.trajectory.staging_flight_path_angle_deg"] <= 86.0
         assert row["closure.evaluations"] >= 2
         # the recorded PMF is the closed design's
         assert row["closure.propellant_mass_fraction"] == pytest.approx(

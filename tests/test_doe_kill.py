@@ -40,7 +40,7 @@ name = "closed_kill"
 max_iterations = 3
 fd_form = "forward"
 [[optimize.design_variables]]
-name = "staging_flight_path_angle_deg"
+name = "trajectory.staging_flight_path_angle_deg"
 lower = 70
 upper = 86
 [doe]

@@ -194,7 +194,8 @@ def test_optimize_case_errors(tmp_path, capsys):
     bad.write_text(f'extends = "{base}"\n[[optimize.design_variables]]\nname = "wing_span"\nlower = 1\nupper = 2\n')
     assert cli_main(["optimize", str(bad), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
-    assert "unknown name 'wing_span'" in err and "wing.panels[i].span_m" in err
+    # design variables are case keys; the error names the nearest one and lists them all
+    assert "'wing_span' is not a key path" in err and "first_stage.wing.panels[0].span_m" in err
     # optimizers that are not installed: tests/test_optimize.py
 
 
@@ -221,14 +222,14 @@ def test_steering_end_angle_through_the_mission_and_as_design_variable(tmp_path,
     beyond.write_text(f'extends = "{opt}"\n[[optimize.design_variables]]\n'
                       'name = "upper_stage.steering[5].aoa_deg"\nlower = -20\nupper = 0\n')
     assert cli_main(["optimize", str(beyond), "--out", str(tmp_path / "o2")]) == 2
-    assert "the case has only 2 upper_stage.steering steps" in capsys.readouterr().err
+    assert "the case has only 2 upper_stage.steering entries" in capsys.readouterr().err
 
 
 def test_design_variable_bounds_must_be_allowed_case_values(tmp_path, capsys):
     opt = (CASES / "optimize_baseline.toml").as_posix()
     bad = tmp_path / "wide.toml"
     bad.write_text(f'extends = "{opt}"\n[[optimize.design_variables]]\n'
-                   'name = "staging_flight_path_angle_deg"\nlower = 60\nupper = 95\n')
+                   'name = "trajectory.staging_flight_path_angle_deg"\nlower = 60\nupper = 95\n')
     assert cli_main(["optimize", str(bad), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert "bound 95" in err and "staging_flight_path_angle_deg" in err and "90" in err

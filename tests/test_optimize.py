@@ -298,19 +298,18 @@ def test_short_run_bookkeeping_is_the_same_for_every_driver(tmp_path, monkeypatc
     rows = [r for r in res.history if not r["failed"] and r["worst_violation"] <= 0.0]
     if rows:
         best = min(rows, key=lambda r: r["objective"])
-        assert res.design["staging_flight_path_angle_deg"] == best["staging_flight_path_angle_deg"]
+        assert res.design["trajectory.staging_flight_path_angle_deg"] == best["trajectory.staging_flight_path_angle_deg"]
 
 
 # design variables a little off the optimum of optimize_baseline (PMF 0.904596 on this model)
-NEAR_OPTIMUM = {"staging_flight_path_angle_deg": 82.0, "first_stage.propellant_mass_kg": 34360.0,
+NEAR_OPTIMUM = {"trajectory.staging_flight_path_angle_deg": 82.0, "first_stage.propellant_mass_kg": 34360.0,
                 "upper_stage.propellant_mass_kg": 5391.4, "upper_stage.steering[0].aoa_deg": -41.74,
                 "upper_stage.steering[0].duration_s": 171.8, "upper_stage.steering[1].aoa_deg": 3.10}
 
 
 def _near_optimum(driver: str):
     from tsto_mdo.case import with_overrides
-    from tsto_mdo.groups.mission import resolve_design_variable
-    keys = {resolve_design_variable(k)[3]: v for k, v in NEAR_OPTIMUM.items()}
+    keys = dict(NEAR_OPTIMUM)  # design-variable names are case keys
     return with_overrides(load_case(BASE), {**keys, "optimize.driver": driver})
 
 

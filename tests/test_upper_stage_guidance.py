@@ -248,18 +248,18 @@ def test_mission_in_optimal_mode_reports_margin_and_constraint():
     margin in the summary and among the pass/fail constraints."""
     from tsto_mdo.drivers.optimize import constraint_specs
     from tsto_mdo.drivers.run_case import run_case
-    from tsto_mdo.groups.mission import CONSTRAINTS
+    from tsto_mdo.groups.mission import mission_names
     config = with_overrides(load_case(BASELINE), {"upper_stage.guidance": "optimal", "upper_stage.steering": []})
     us = run_case(config, plots=False).summary["upper_stage"]
     assert us["guidance"] == "optimal"
-    assert us["orbit"]["upper_stage:orbit:reached"]
+    assert us["orbit"]["reached"]
     assert us["propellant_remaining_kg"] == pytest.approx(49.43, abs=0.05)
     assert us["coast_floor_margin_km"] == pytest.approx(0.0, abs=1e-6)
     assert -10.0 < us["steering_law"]["pitch_300_s_after_staging_deg"] < us["steering_law"]["pitch_at_staging_deg"]
-    assert CONSTRAINTS["upper_stage_coast_floor_margin_km"] == ("upper_stage:coast_floor_margin", "km")
+    assert "upper_stage:coast_floor_margin" in mission_names(config)[1]  # the constraint's output
     names = [c[0] for c in constraint_specs(config)]
-    assert "upper_stage_coast_floor_margin_km" in names
-    assert "upper_stage_cutoff_flight_path_angle_deg" not in names  # cuts off descending by design
+    assert "upper_stage.coast_floor_margin_km" in names
+    assert "upper_stage.cutoff_flight_path_angle_deg" not in names  # cuts off descending by design
 
 
 def test_floor_above_the_orbit_is_degenerate_input():

@@ -72,6 +72,10 @@ def resolve_design_variable(name: str, config: CaseConfig, inputs: set[str]) -> 
     ``inputs``: the case keys (``[i]`` templates) that are model inputs of the case's Mission."""
     allowed = {p for p, *_ in names.case_leaves(config) if names.template(p) in inputs}
     if name not in allowed:
+        if names.template(name) in inputs:  # a list entry the case does not have
+            head = names.template(name).split("[i]")[0]
+            count = len(names.case_value(config, head))
+            raise CaseError(f"optimize.design_variables '{name}': the case has only {count} {head} entries")
         raise _unknown("optimize.design_variables", name, allowed)
     return names.variable(name), names.units(name), names.item_index(name)
 

@@ -179,8 +179,9 @@ def mission_names(config: CaseConfig) -> tuple[dict, set[str]]:
     """(case keys, as ``[i]`` templates, that are inputs of the case's Mission -> their value
     rule or None; promoted output names): what a design variable, DOE factor, objective or
     constraint may name. Asked of the model itself (one set-up, no run), so no list is kept
-    by hand."""
-    prob = om.Problem(model=Mission(config=config), reports=False)
+    by hand. Under MPI it is set up on the rank's own COMM_SELF."""
+    from openmdao.utils.mpi import MPI
+    prob = om.Problem(model=Mission(config=config), reports=False, **({"comm": MPI.COMM_SELF} if MPI else {}))
     prob.setup(check=False)
     return case_input_keys(prob.model), set(names.model_names(prob, "output"))
 
