@@ -53,3 +53,96 @@ def test_planform_partials_complex_step_vs_fd():
     data = prob.check_partials(method="fd", form="central", step=1e-7, out_stream=None)
     from openmdao.utils.assert_utils import assert_check_partials
     assert_check_partials(data, atol=1e-5, rtol=1e-5)
+
+
+# ----------------------------------------------------------------- declared sparsity (issue 14)
+import warnings  # noqa: E402
+
+import pytest  # noqa: E402
+
+from tsto_mdo.components.geometry import GeometryComp  # noqa: E402
+from tsto_mdo.components.mass import FirstStageMass, UpperStageMass  # noqa: E402
+from tsto_mdo.groups.vehicle import build_vehicle_problem  # noqa: E402
+
+CASES = BASELINE.parent
+# the baseline (series, one panel), the parallel layout (an upper-stage diameter of its own)
+# and the two-panel cranked wing: three designs, so a pair zero at one by coincidence shows
+SPARSITY_CASES = ("baseline.toml", "parallel_fuselage.toml", "alternative_wing.toml")
+SPARSITY_COMPONENTS = {"planform": lambda c: PlanformComp(n_panels=len(c.first_stage.wing.panels)),
+                       "geometry": lambda c: GeometryComp(config=c),
+                       "upper_stage_mass": lambda c: UpperStageMass(config=c),
+                       "mass_loop.first_stage_mass": lambda c: FirstStageMass(config=c)}
+
+
+def _full_cs_jacobian(comp, h=1e-40):
+    """Every (output, input) block of ``comp`` by complex step of its ``compute``, one input
+    entry at a time (h = 1e-40: the imaginary part cannot cancel or round into the real)."""
+    inp = {n: np.asarray(comp._inputs[n], dtype=complex).copy() for n in comp._var_rel_names["input"]}
+    jac = {}
+    for wrt, val in inp.items():
+        for j in range(val.size):
+            x = {k: v.copy() for k, v in inp.items()}
+            x[wrt].flat[j] += 1j * h
+            out = {}
+            comp.compute(x, out)
+            for of in comp._var_rel_names["output"]:
+                col = np.atleast_1d(np.imag(np.asarray(out[of], dtype=complex))) / h
+                jac.setdefault((of, wrt), np.zeros((col.size, val.size)))[:, j] = col
+    return jac
+
+
+def _declared_mask(comp, of, wrt, shape):
+    info = comp._subjacs_info.get((f"{comp.pathname}.{of}", f"{comp.pathname}.{wrt}"))
+    mask = np.zeros(shape, dtype=bool)
+    if info is not None:
+        if info["rows"] is None:
+            mask[:] = True
+        else:
+            mask[info["rows"], info["cols"]] = True
+    return mask
+
+
+@pytest.mark.parametrize("case", SPARSITY_CASES)
+@pytest.mark.parametrize("path", list(SPARSITY_COMPONENTS))
+def test_declared_partials_cover_the_full_jacobian(case, path):
+    """At a converged design, each component's full dense complex-step Jacobian is exactly
+    zero outside its declared pattern; its check_partials (complex step against central
+    differences) passes and reports no declared pair that is zero, except the branch pairs
+    the component names (tank sphere/cylinder, parallel bay)."""
+    config = load_case(CASES / case)
+    vehicle = build_vehicle_problem(config)
+    vehicle.run_model()
+    values = {n: np.asarray(v).copy() for n, v in vehicle.model._get_subsystem(path)._inputs.items()}
+    prob = om.Problem(reports=False)
+    comp = prob.model.add_subsystem("c", SPARSITY_COMPONENTS[path](config), promotes=["*"])
+    prob.setup(force_alloc_complex=True)
+    for name, val in values.items():
+        prob.set_val(name, val)
+    prob.run_model()
+    full = _full_cs_jacobian(comp)
+    declared = 0
+    for (of, wrt), jac in full.items():
+        mask = _declared_mask(comp, of, wrt, jac.shape)
+        declared += int(mask.any())
+        assert np.all(jac[~mask] == 0.0), (case, of, wrt, jac[~mask])
+    assert declared < len(full)  # the pattern is sparse
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        data = prob.check_partials(method="fd", form="central", step=1e-6, step_calc="rel_avg",
+                                   out_stream=None, compact_print=True)
+    allowed = getattr(comp, "conditional_partials", set())
+    for w in caught:
+        if issubclass(w.category, om.DerivativesWarning):
+            msg = str(w.message)
+            zero = set(eval(msg[msg.index("["):msg.rindex("]") + 1]))  # the reported pairs
+            assert zero <= allowed, (case, sorted(zero - allowed))
+    for (of, wrt), v in data["c"].items():
+        mask = _declared_mask(comp, of, wrt, full[of, wrt].shape)
+        if not mask.any():
+            continue
+        cs = np.asarray(v["J_fwd"])  # OpenMDAO's complex step of the declared entries
+        ref = full[of, wrt]
+        assert np.allclose(cs[mask], ref[mask], rtol=1e-10, atol=1e-300), (case, of, wrt)
+        fd = np.asarray(v["J_fd"])
+        scale = max(np.abs(ref).max(), 1e-12)
+        assert np.abs(fd - ref).max() <= 1e-4 * scale + 1e-10, (case, of, wrt, np.abs(fd - ref).max(), scale)

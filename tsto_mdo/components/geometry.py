@@ -36,7 +36,11 @@ class GeometryComp(om.ExplicitComponent):
     When the case's ``upper_stage.diameter_m`` is 0 the upper-stage tanks are sized with
     the fuselage diameter (thesis, series layout); the case's value is an option (0 switches
     the sizing rule), and the output ``upper_stage:diameter`` is the diameter used.
-    Complex-step partials.
+
+    Complex-step partials, declared for the pairs the physics couples (:meth:`dependencies`,
+    one table); ``conditional_partials`` are the declared pairs that are zero on one side of
+    an input-dependent branch (sphere or cylinder tank, parallel bay set by the tanks or by
+    the upper stage), so they are declared and may be exactly zero at a given design.
     """
 
     def initialize(self):
@@ -75,7 +79,68 @@ class GeometryComp(om.ExplicitComponent):
         self.add_output("first_stage:vertical_tail_arm", 1.0, units="m", desc="l_v of Eq. 2.31")
         self.add_output("first_stage:fuselage_wing_root_te_to_base", 0.0, units="m",
                         desc="wing theoretical root trailing edge ahead of the fuselage base")
-        self.declare_partials("*", "*", method="cs")
+        deps, self.conditional_partials = self.dependencies()
+        for of, wrt in deps.items():
+            self.declare_partials(of, wrt, method="cs")
+
+    def dependencies(self) -> tuple[dict[str, list[str]], set[tuple[str, str]]]:
+        """Inputs each output depends on (tsto_mdo.physics.geometry), and the branch pairs.
+
+        Conservative: a pair is listed when any branch of the relations couples it.
+        """
+        c = self.options["config"]
+        fs, us = c.first_stage, c.upper_stage
+        d_fus = "first_stage:fuselage:diameter"
+        # the upper stage's tanks use the fuselage diameter when the case gives none, else a constant
+        d_us = [d_fus] if us.diameter_m <= 0.0 else []
+        prop = {st: [f"{st}:propellant_mass", f"{st}:engine:mixture_ratio"] for st in ("first_stage", "upper_stage")}
+        diam = {"first_stage": [d_fus], "upper_stage": d_us}
+        deps: dict[str, list[str]] = {}
+        branch: set[tuple[str, str]] = set()
+        for st in ("first_stage", "upper_stage"):
+            for tank in ("fuel", "oxidizer"):
+                # Eq. 2.10-2.11: V = M / rho, M from the propellant mass and O/F
+                deps[f"{st}:{tank}_volume"] = prop[st]
+                # Eq. 2.12-2.13: a sphere of the volume (length = diameter from V alone) or a
+                # cylinder of the stage diameter (length from V and D, diameter = D)
+                for dim in ("length", "diameter"):
+                    deps[f"{st}:{tank}_tank_{dim}"] = prop[st] + diam[st]
+                branch |= {(f"{st}:{tank}_tank_length", w) for w in diam[st]}
+                branch |= {(f"{st}:{tank}_tank_diameter", w) for w in prop[st] + diam[st]}
+            deps[f"{st}:engine_length"] = [f"{st}:thrust_vac"]  # Eq. 2.14, thrust per engine
+        # Eq. 2.9: engine + tanks + payload
+        deps["upper_stage:length"] = prop["upper_stage"] + d_us + ["upper_stage:thrust_vac",
+                                                                   "upper_stage:payload_length"]
+        branch |= {("upper_stage:length", w) for w in d_us}  # both tanks spheres: no diameter
+        if d_us:
+            deps["upper_stage:diameter"] = d_us  # else a constant of the case: no partials
+        # cross-section (circle, or hull of the two circles), its equivalent diameter, the
+        # nose (Eq. 2.16, l_nose/D of the equivalent diameter) and so the area distribution:
+        # the fuselage diameter and the upper stage's (the fuselage's, or a constant)
+        section = [d_fus]
+        for name in ("height", "equivalent_diameter", "nose_length", "section_area", "section_perimeter",
+                     "base_area", "area_distribution"):
+            deps[f"first_stage:fuselage_{name}"] = section
+        # Eq. 2.15 (series) or nose + max(tanks, upper stage) + engine (parallel); stations,
+        # volume and wetted area from the length and the section
+        length = prop["first_stage"] + [d_fus, "first_stage:thrust_vac"] + [
+            w for w in deps["upper_stage:length"] if w != d_fus]
+        for name in ("length", "x", "volume", "wetted_area"):
+            deps[f"first_stage:fuselage_{name}"] = length
+            if fs.fuselage.layout == "parallel":  # the bay is the longer of the two
+                branch |= {(f"first_stage:fuselage_{name}", w) for w in length if w not in section
+                           and w != "first_stage:thrust_vac"}
+        # wing placed by the case's point: the root TE itself, or the MAC quarter chord
+        wing = ["first_stage:wing_root_chord", "first_stage:wing_x_le_mac", "first_stage:wing_mac"]
+        pos = "first_stage:fuselage:wing_position_to_base"
+        mac_qc = fs.fuselage.wing_position_reference == "mac_quarter_chord"
+        deps["first_stage:fuselage_wing_root_te_to_base"] = [pos] + (wing if mac_qc else [])
+        # Eq. 2.31 l_v: both quarter-chord points are placed from the fuselage base, so the
+        # fuselage length cancels; with the MAC-quarter-chord rule the wing's point is the
+        # case's position itself, so its chords and MAC cancel too
+        deps["first_stage:vertical_tail_arm"] = [pos] + ([] if mac_qc else wing) + [
+            "first_stage:vertical_tail:" + k for k in ("root_chord", "tip_chord", "span", "le_sweep")]
+        return deps, branch
 
     def _evaluate(self, inputs):
         c = self.options["config"]

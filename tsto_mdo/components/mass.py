@@ -29,6 +29,45 @@ def _propulsion_kwargs(inputs, st, stage_cfg, diameter, length):
     return kw
 
 
+def _propulsion_dependencies(st, stage_cfg, diameter, length):
+    """Inputs of each shared Table 2.1 row (tsto_mdo.physics.mass._propulsion_items), before
+    the dry-mass factor; a row that is identically zero (no insulation) has none."""
+    e = stage_cfg.engine
+    thrust, pc = f"{st}:thrust_vac", f"{st}:engine:chamber_pressure"
+    insulation = []  # Eq. 2.20: pi D L + pi D^2 of each insulated tank
+    for tank, propellant in (("fuel", e.fuel), ("oxidizer", e.oxidizer)):
+        if phys.INSULATION_COEFFICIENTS.get(propellant, 0.0) != 0.0:
+            insulation += [f"{st}:{tank}_tank_length", f"{st}:{tank}_tank_diameter"]
+    return {
+        "rocket_engine": [thrust],  # Eq. 2.17, per engine x count
+        "thrust_structure": [thrust],  # Eq. 2.18
+        "fuel_tank": [f"{st}:fuel_volume"],  # Eq. 2.19
+        "oxidizer_tank": [f"{st}:oxidizer_volume"],
+        "tank_thermal_protection": insulation,
+        "intertank_structure": [f"{st}:fuel_tank_diameter", f"{st}:oxidizer_tank_diameter"],  # Eq. 2.21
+        "pressurant_tanks": [f"{st}:fuel_volume", f"{st}:oxidizer_volume"],  # Eq. 2.22-2.24, total volume
+        "valves": [thrust, pc],  # Eq. 2.25
+        "avionics": [diameter, length],  # Eq. 2.26
+        "electrical_power_system": [diameter, length],  # Eq. 2.27, of the avionics
+    }
+
+
+def _declare_rows(comp, prefix, rows, all_rows, factor, dry, totals=()):
+    """Declare each row's complex-step partials (its inputs and the dry-mass factor, which
+    multiplies every row), the dry mass's (the union) and ``totals``' (dry mass + extra inputs)."""
+    if set(rows) != set(all_rows):  # a row without a dependency entry would lose its partials
+        raise RuntimeError(f"{comp.msginfo}: mass rows {sorted(set(all_rows) ^ set(rows))} lack dependencies")
+    union = []
+    for row, wrt in rows.items():
+        if wrt:  # a zero row has no partials, not even to the factor
+            comp.declare_partials(f"{prefix}:{row}", wrt + [factor], method="cs")
+            union += [w for w in wrt + [factor] if w not in union]
+    comp.declare_partials(dry, union, method="cs")
+    for of, extra in totals:
+        comp.declare_partials(of, union + [w for w in extra if w not in union], method="cs")
+    return union
+
+
 def _add_propulsion_inputs(comp, st, stage_cfg):
     comp.add_input(f"{st}:thrust_vac", 1e5, units="N", desc="all engines")
     add_case_input(comp, f"{st}.engine.chamber_pressure_MPa", stage_cfg.engine.chamber_pressure_MPa * 1e6,
@@ -58,7 +97,12 @@ class UpperStageMass(om.ExplicitComponent):
         self.add_output("upper_stage:dry_mass", 300.0, units="kg", ref=100.0)
         self.add_output("upper_stage:total_mass", 6000.0, units="kg", ref=1e3, desc="dry + propellant + payload")
         self.add_output("upper_stage:propellant_mass_fraction", 0.9, desc="propellant / total")
-        self.declare_partials("*", "*", method="cs")
+        rows = _propulsion_dependencies("upper_stage", us, "upper_stage:diameter", "upper_stage:length")
+        rows["payload_adapter"] = ["mission:payload_mass"]  # Eq. 2.28
+        extra = ["upper_stage:propellant_mass", "mission:payload_mass"]  # total = dry + propellant + payload
+        _declare_rows(self, "upper_stage:mass_breakdown", rows, phys.UPPER_STAGE_ROWS, "uncertainty:upper_stage_dry_mass",
+                      "upper_stage:dry_mass", (("upper_stage:total_mass", extra),
+                                                               ("upper_stage:propellant_mass_fraction", extra)))
 
     def compute(self, inputs, outputs):
         us = self.options["config"].upper_stage
@@ -109,7 +153,25 @@ class FirstStageMass(om.ExplicitComponent):
         for row in phys.FIRST_STAGE_ROWS:
             self.add_output(f"first_stage:mass_breakdown:{row}", 100.0, units="kg", ref=1e3)
         self.add_output("first_stage:dry_mass", 7000.0, units="kg", ref=1e3)
-        self.declare_partials("*", "*", method="cs")
+        rows = _propulsion_dependencies("first_stage", fs, "first_stage:fuselage_equivalent_diameter",
+                                        "first_stage:fuselage_length")
+        w_to, n_ult = "first_stage:total_mass", "first_stage:structure:ultimate_load_factor"
+        rows.update({
+            "payload_bay": ["upper_stage:total_mass"],  # Eq. 2.28 with the upper stage as payload
+            # Eq. 2.30: q_dive, W_TO, l / h_f
+            "fuselage": ["first_stage:structure:dive_dynamic_pressure", w_to, "first_stage:fuselage_length",
+                         "first_stage:fuselage_height"],
+            # Eq. 2.29: W_TO, n_ult, t/c, LE sweep, taper, AR, S
+            "wing": [w_to, n_ult] + [f"first_stage:wing_{k}" for k in ("thickness_to_chord", "le_sweep",
+                                                                       "taper_ratio", "aspect_ratio", "area")],
+            # Eq. 2.31: W_TO, n_ult, S_v, M_max, l_v, AR_v, taper_v, c/4 sweep_v (rudder ratio: case)
+            "vertical_tail": [w_to, n_ult, "first_stage:structure:max_mach_sea_level"] + [
+                f"first_stage:vertical_tail_{k}" for k in ("area", "arm", "aspect_ratio", "taper_ratio",
+                                                           "quarter_chord_sweep")],
+            "landing_gear": [w_to],  # Eq. 2.32
+        })
+        _declare_rows(self, "first_stage:mass_breakdown", rows, phys.FIRST_STAGE_ROWS, "uncertainty:first_stage_dry_mass",
+                      "first_stage:dry_mass")
 
     def compute(self, inputs, outputs):
         fs = self.options["config"].first_stage

@@ -36,7 +36,7 @@ class PlanformComp(om.ExplicitComponent):
     Inputs are the case keys ``first_stage.wing.panels[i].*`` (arrays over the panels; span
     counts both halves) and ``first_stage.vertical_tail.*``; outputs
     ``first_stage:wing_<property>`` and ``first_stage:vertical_tail_<property>``.
-    Complex-step partials.
+    Complex-step partials of the pairs the relations couple (:meth:`dependencies`).
     """
 
     def initialize(self):
@@ -57,8 +57,54 @@ class PlanformComp(om.ExplicitComponent):
             self.add_output(f"first_stage:wing_{name}", 1.0, units=units, desc=desc)
         for name, units in TAIL_OUTPUTS:
             self.add_output(f"first_stage:vertical_tail_{name}", 1.0, units=units)
-        self.declare_partials("first_stage:wing_*", "first_stage:wing:panels:*", method="cs")
-        self.declare_partials("first_stage:vertical_tail_*", "first_stage:vertical_tail:*", method="cs")
+        # declared pairs that are exactly zero at some designs: the area weights of the t/c
+        # average when every panel has the same t/c (the weights sum to 1)
+        self.conditional_partials = set()
+        if self.options["n_panels"] > 1:
+            self.conditional_partials = {("first_stage:wing_thickness_to_chord", "first_stage:wing:panels:" + k)
+                                         for k in ("root_chord", "tip_chord", "span")}
+        for of, wrt in self.dependencies().items():
+            for name, cols in wrt:
+                if cols is None:  # every panel
+                    self.declare_partials(of, name, method="cs")
+                else:
+                    self.declare_partials(of, name, rows=np.zeros(len(cols), dtype=int), cols=cols, method="cs")
+
+    def dependencies(self) -> dict[str, list[tuple[str, list[int] | None]]]:
+        """(input, panel columns or None for all) of each output (tsto_mdo.physics.planform).
+
+        Conservative: every pair some design couples. The stations are the root chord of
+        the first panel and the tip chord of every panel (a panel's root chord beyond the
+        first is its inboard neighbour's tip, not read); with more than one panel the
+        area-weighted figures also depend on the panel areas (chords and spans).
+        """
+        n = self.options["n_panels"]
+        w, vt = "first_stage:wing:panels:", "first_stage:vertical_tail:"
+        root, tips, tip = (w + "root_chord", [0]), (w + "tip_chord", None), (w + "tip_chord", [n - 1])
+        spans, sweeps = (w + "span", None), (w + "le_sweep", None)
+        chords = [root, tips]
+        areas = chords + [spans]  # trapezoid areas, so the weights of the averages
+        weights = areas if n > 1 else []  # one panel: weight 1
+        wing = {
+            "area": areas, "span": [spans], "aspect_ratio": areas,
+            "taper_ratio": [root, tip], "root_chord": [root], "tip_chord": [tip],
+            "mac": chords + weights[2:],  # per-trapezoid MAC from its chords, area-weighted
+            "y_mac": areas, "x_le_mac": areas + [sweeps],  # spanwise station, and LE x along the sweeps
+            "le_sweep": [sweeps] + weights,  # per panel the sweep itself
+            "te_sweep": areas + [sweeps], "quarter_chord_sweep": areas + [sweeps],  # x_le + f c over y
+            "thickness_to_chord": [(w + "thickness_to_chord", None)] + weights,
+            "le_radius": [(w + "le_radius_to_chord", None)] + chords + weights[2:],  # (r/c) x MAC
+        }
+        tail = {  # a single trapezoid: root and tip chord, span, LE sweep
+            "area": [vt + "root_chord", vt + "tip_chord", vt + "span"],
+            "aspect_ratio": [vt + "root_chord", vt + "tip_chord", vt + "span"],
+            "taper_ratio": [vt + "root_chord", vt + "tip_chord"],
+            "quarter_chord_sweep": [vt + "root_chord", vt + "tip_chord", vt + "span", vt + "le_sweep"],
+            "mac": [vt + "root_chord", vt + "tip_chord"],
+        }
+        deps = {f"first_stage:wing_{k}": v for k, v in wing.items()}
+        deps.update({f"first_stage:vertical_tail_{k}": [(name, None) for name in v] for k, v in tail.items()})
+        return deps
 
     def compute(self, inputs, outputs):
         for name in ("first_stage:wing:panels:root_chord", "first_stage:wing:panels:span"):

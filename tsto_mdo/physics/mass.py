@@ -40,6 +40,9 @@ UPPER_STAGE_ROWS = ("rocket_engine", "thrust_structure", "fuel_tank", "oxidizer_
                     "tank_thermal_protection", "intertank_structure", "pressurant_tanks", "valves",
                     "avionics", "electrical_power_system", "payload_adapter")
 
+# Eq. 2.20 coefficients [kg/m2] of the insulated (cryogenic) propellants; others have none
+INSULATION_COEFFICIENTS = {"LOX": 0.9765, "LH2": 1.2695}
+
 _M2_TO_FT2 = 1.0 / FT_TO_M**2
 _KG_TO_LB = 1.0 / LB_TO_KG
 
@@ -62,7 +65,7 @@ def tank_mass(volume, propellant):
 
 def tank_insulation_mass(length, diameter, propellant):
     """Tank thermal protection [kg], Eq. 2.20 (pi D L + pi D^2 as printed; 0 for storables)."""
-    coeff = {"LOX": 0.9765, "LH2": 1.2695}.get(propellant, 0.0)
+    coeff = INSULATION_COEFFICIENTS.get(propellant, 0.0)
     return coeff * (np.pi * diameter * length + np.pi * diameter**2)
 
 
