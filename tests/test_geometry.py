@@ -5,6 +5,7 @@ import numpy as np
 import openmdao.api as om
 import pytest
 from openmdao.utils.assert_utils import assert_check_partials
+from partials_check import check_partials_declared
 
 from tsto_mdo.case import load_case
 from tsto_mdo.components.geometry import GeometryComp
@@ -180,22 +181,22 @@ def test_partials_geometry_and_planform():
     for layout in ("series", "parallel"):
         config = load_case(CASES / ("baseline.toml" if layout == "series" else "parallel_fuselage.toml"))
         prob = om.Problem(reports=False)
-        prob.model.add_subsystem("g", GeometryComp(config=config, n_stations=9), promotes=["*"])
+        comp = prob.model.add_subsystem("g", GeometryComp(config=config, n_stations=9), promotes=["*"])
         prob.setup(force_alloc_complex=True)
         prob.set_val("first_stage:thrust_vac", 531e3)
         prob.set_val("upper_stage:thrust_vac", 39.8e3)
         prob.set_val("first_stage:wing_root_chord", 5.72)
         prob.set_val("first_stage:wing_x_le_mac", 2.27)
         prob.run_model()
-        data = prob.check_partials(method="fd", form="central", step=1e-6, out_stream=None)
+        data = check_partials_declared(prob, comp, method="fd", form="central", step=1e-6, out_stream=None)
         assert_check_partials(data, atol=1e-4, rtol=1e-4)
     prob = om.Problem(reports=False)
-    prob.model.add_subsystem("p", PlanformComp(n_panels=2), promotes=["*"])
+    comp = prob.model.add_subsystem("p", PlanformComp(n_panels=2), promotes=["*"])
     prob.setup(force_alloc_complex=True)
     prob.set_val("first_stage:wing:panels:root_chord", [6.0, 3.0])
     prob.set_val("first_stage:wing:panels:tip_chord", [3.0, 1.0])
     prob.set_val("first_stage:wing:panels:span", [4.0, 8.0])
     prob.set_val("first_stage:wing:panels:le_sweep", [60.0, 40.0])
     prob.run_model()
-    data = prob.check_partials(method="fd", form="central", out_stream=None)
+    data = check_partials_declared(prob, comp, method="fd", form="central", out_stream=None)
     assert_check_partials(data, atol=1e-5, rtol=1e-5)

@@ -12,6 +12,7 @@ import openmdao.api as om
 from tsto_mdo.case import load_case
 from tsto_mdo.components.aero import Aerodynamics
 from tsto_mdo.components.planform import PlanformComp
+from partials_check import check_partials_declared
 
 BASELINE = Path(__file__).resolve().parents[1] / "cases" / "baseline.toml"
 
@@ -43,21 +44,19 @@ def test_aerodynamics_partials():
 
 def test_planform_partials_complex_step_vs_fd():
     prob = om.Problem(reports=False)
-    prob.model.add_subsystem("p", PlanformComp(n_panels=2), promotes=["*"])
+    comp = prob.model.add_subsystem("p", PlanformComp(n_panels=2), promotes=["*"])
     prob.setup(force_alloc_complex=True)
     prob.set_val("first_stage:wing:panels:root_chord", [6.0, 3.0], units="m")
     prob.set_val("first_stage:wing:panels:tip_chord", [3.0, 1.0], units="m")
     prob.set_val("first_stage:wing:panels:span", [6.0, 8.0], units="m")
     prob.set_val("first_stage:wing:panels:le_sweep", [60.0, 40.0], units="deg")
     prob.run_model()
-    data = prob.check_partials(method="fd", form="central", step=1e-7, out_stream=None)
+    data = check_partials_declared(prob, comp, method="fd", form="central", step=1e-7, out_stream=None)
     from openmdao.utils.assert_utils import assert_check_partials
     assert_check_partials(data, atol=1e-5, rtol=1e-5)
 
 
 # ----------------------------------------------------------------- declared sparsity (issue 14)
-import warnings  # noqa: E402
-
 import pytest  # noqa: E402
 
 from tsto_mdo.components.geometry import GeometryComp  # noqa: E402
@@ -126,16 +125,8 @@ def test_declared_partials_cover_the_full_jacobian(case, path):
         declared += int(mask.any())
         assert np.all(jac[~mask] == 0.0), (case, of, wrt, jac[~mask])
     assert declared < len(full)  # the pattern is sparse
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        data = prob.check_partials(method="fd", form="central", step=1e-6, step_calc="rel_avg",
+    data = check_partials_declared(prob, comp, method="fd", form="central", step=1e-6, step_calc="rel_avg",
                                    out_stream=None, compact_print=True)
-    allowed = getattr(comp, "conditional_partials", set())
-    for w in caught:
-        if issubclass(w.category, om.DerivativesWarning):
-            msg = str(w.message)
-            zero = set(eval(msg[msg.index("["):msg.rindex("]") + 1]))  # the reported pairs
-            assert zero <= allowed, (case, sorted(zero - allowed))
     for (of, wrt), v in data["c"].items():
         mask = _declared_mask(comp, of, wrt, full[of, wrt].shape)
         if not mask.any():
