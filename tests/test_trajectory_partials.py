@@ -95,7 +95,7 @@ def test_upper_stage_trajectory_partials(mission):
     assert worst < 5e-3  # measured 4.2e-3: gravity loss w.r.t. staging altitude
     # the pairs that matter include the constraint against every mass, thrust and the
     # staging state
-    names = {wrt for of, wrt in matters if of == "propellant_remaining"}
+    names = {wrt for of, wrt in matters if of == "upper_stage:propellant_remaining"}
     assert len(names) >= 10, names
     assert len(matters) >= 60
 
@@ -123,8 +123,8 @@ def test_first_stage_trajectory_partials(mission):
     # measured up to 9 % (downrange at landing), 37 % (gliding range w.r.t. the nose radius,
     # staging velocity w.r.t. s_ref) against the reference. The bound catches a wrong sign,
     # a missing dependence or a collapsed step (all 100 % or more), not that noise.
-    tol = {"delta_v_total": 1e-3, "downrange_at_landing": 0.5, "effective_gliding_range": 0.5,
-           "staging_velocity": 0.5, "staging_altitude": 0.5}
+    tol = {"first_stage:delta_v:total": 1e-3, "return:downrange_at_landing": 0.5,
+           "return:effective_gliding_range": 0.5, "staging:velocity": 0.5, "staging:altitude": 0.5}
     checked = 0
     for (of, wrt), (e, sens) in err.items():
         if of in tol and wrt not in zero and np.asarray(inputs[wrt]).size == 1 and sens >= 1e-2:
