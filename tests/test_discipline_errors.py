@@ -13,7 +13,8 @@ from tsto_mdo.case import load_case, with_overrides
 from tsto_mdo.components.errors import (DisciplineAnalysisError, FirstStageAnalysisError,
                                         UpperStageAnalysisError, VehicleAnalysisError,
                                         discipline_from_traceback, raise_as_discipline)
-from tsto_mdo.drivers.doe import _valid_parts, run_doe
+from tsto_mdo.drivers.doe import run_doe
+from tsto_mdo.drivers.doe_records import _valid_parts
 from tsto_mdo.groups.mission import build_mission_problem
 
 BASELINE = Path(__file__).resolve().parents[1] / "cases" / "baseline.toml"

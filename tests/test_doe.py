@@ -10,7 +10,9 @@ import numpy as np
 import pytest
 
 from tsto_mdo.case import load_case, with_overrides
-from tsto_mdo.drivers.doe import (DoeError, make_plan, read_records, resolve_case, run_doe)
+from tsto_mdo.drivers.doe import run_doe
+from tsto_mdo.drivers.doe_plan import DoeError, make_plan, resolve_case
+from tsto_mdo.drivers.doe_records import read_records
 
 from mpi_available import mpi_missing
 

@@ -379,7 +379,7 @@ def test_sweep_stops_orphaned_ranks_and_removes_stale_files(tmp_path):
     """What a killed `tsto doe --procs N` leaves (job file, rank registrations, ranks still
     running) is cleaned up by the next sweep of the folder before it reads the records."""
     from tsto_mdo.drivers import doe_worker
-    from tsto_mdo.drivers.doe import stop_orphans
+    from tsto_mdo.drivers.doe_parallel import stop_orphans
     out = tmp_path / "doe"
     out.mkdir()
     orphan = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(120)"])

@@ -126,7 +126,10 @@ def _cmd_doe(args) -> int:
         raise _ArgError(f"--hostfile {args.hostfile}: no such file")
     config = _load(args)
     out = Path(args.out) if args.out else Path("out") / config.case.name / "doe"
-    from .drivers.doe import DoeError, MpiRunError, report, run_doe
+    from .drivers.doe import run_doe
+    from .drivers.doe_parallel import MpiRunError
+    from .drivers.doe_plan import DoeError
+    from .drivers.doe_report import report
     try:  # run_doe holds the folder's lock once the [doe] table is checked
         result = run_doe(config, out, procs=args.procs, fresh=args.fresh, hostfile=args.hostfile,
                          limit=args.limit, progress=not args.quiet)
@@ -149,7 +152,7 @@ def _cmd_reproduce(args) -> int:
         raise _ArgError(f"--studies {args.studies}: no such folder")
     report_dir = Path(args.report).parent
     with output_lock(args.out, _command_line(args)), output_lock(report_dir, _command_line(args)):
-        from .drivers.doe import DoeError
+        from .drivers.doe_plan import DoeError
         from .drivers.reproduce import reproduce
         try:
             result = reproduce(studies_dir=args.studies, report_path=args.report, out_root=args.out,

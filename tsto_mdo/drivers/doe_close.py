@@ -37,7 +37,8 @@ def closed_point_record(case_id: str, resolved, outputs, comm=None, guidance: st
     """Close one resolved DOE point; the JSON record (never raises for an analysis failure).
 
     ``outputs``: the summary keys recorded (the DOE's ``OUTPUTS``; passed in, so that this
-    module and :mod:`tsto_mdo.drivers.doe`, which calls it, do not import each other)."""
+    module imports none of the DOE modules that call it, :mod:`tsto_mdo.drivers.doe` and
+    :mod:`tsto_mdo.drivers.doe_records`)."""
     import openmdao.api as om
 
     from ..case import CaseError

@@ -9,13 +9,13 @@ attempt (``OUT/pending-ATTEMPT.json``, written by the launching process), then e
   round-robin share ``pending[rank::N]``, builds its own problems on ``MPI.COMM_SELF`` and
   records to its own SQLite files.
 
-The launching process reads all files together afterwards (:func:`tsto_mdo.drivers.doe.read_records`).
+The launching process reads all files together afterwards (:func:`tsto_mdo.drivers.doe_records.read_records`).
 
 No rank outlives the launching ``tsto doe``: mpirun gets SIGTERM when the launcher dies
 (:func:`die_with_parent`, Linux) and takes its ranks down with it, and every rank also
 watches the launcher and its own parent (:func:`watch_parent`). Each rank registers in
 ``OUT/worker-ATTEMPT-rRANK.json`` so that the next sweep of the folder can stop any that
-survived anyway (:func:`tsto_mdo.drivers.doe.stop_orphans`).
+survived anyway (:func:`tsto_mdo.drivers.doe_parallel.stop_orphans`).
 """
 from __future__ import annotations
 
@@ -59,7 +59,8 @@ def _run(job: dict, out: Path, attempt: str, comm) -> int:
     from mpi4py import MPI
 
     from ..case import load_case
-    from .doe import PlannedCase, run_cases, run_cases_parallel
+    from .doe import run_cases, run_cases_parallel
+    from .doe_plan import PlannedCase
 
     config = load_case(job["source"] if job["source"] else job["raw_config"])
     # the launcher's plan (not re-generated here: OpenMDAO would set the throw-away

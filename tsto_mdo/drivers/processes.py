@@ -1,6 +1,6 @@
 """The processes of an MPI sweep: which is alive, and how a rank dies with its launcher.
 
-Used by the launcher (:mod:`tsto_mdo.drivers.doe`: it stops the ranks of an earlier,
+Used by the launcher (:mod:`tsto_mdo.drivers.doe_parallel`: it stops the ranks of an earlier,
 killed sweep) and by every rank (:mod:`tsto_mdo.drivers.doe_worker`), so that neither of
 those two imports the other.
 """

@@ -18,7 +18,9 @@ from ..case import load_case
 from ..data import thesis_tables
 from ..reporting.comparison import build_tables, class_counts, markdown_table
 from ..reporting.row_classes import CALIBRATED, RULES
-from .doe import DoeResult, resolve_case, run_doe
+from .doe import run_doe
+from .doe_plan import resolve_case
+from .doe_report import DoeResult
 
 REPO = Path(__file__).resolve().parents[2]
 

@@ -5,7 +5,7 @@ no counterpart or the case failed, the row says so instead of disappearing. Sens
 tables (4.2-4.5, 4.7) also compare the sign of each change from the baseline.
 
 ``lookup(study, label, output)`` supplies our numbers (a DOE output name of
-:data:`tsto_mdo.drivers.doe.OUTPUTS`, NaN when not computed); ``config_value(study, label,
+:data:`tsto_mdo.drivers.doe_records.OUTPUTS`, NaN when not computed); ``config_value(study, label,
 key)`` an input of the case as run (a dotted case key).
 
 Each row is classed input / calibrated / predicted (:mod:`.row_classes`) and, where a test

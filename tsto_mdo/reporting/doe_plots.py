@@ -148,7 +148,7 @@ def plot_contours(rows: list[dict], fx: str, fy: str, outputs, out_dir: Path) ->
 
 
 def plot_doe(result, config, out_dir) -> list[Path]:
-    """All plots of a sweep result (:class:`tsto_mdo.drivers.doe.DoeResult`) into ``out_dir``."""
+    """All plots of a sweep result (:class:`tsto_mdo.drivers.doe_report.DoeResult`) into ``out_dir``."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     rows = result.rows()

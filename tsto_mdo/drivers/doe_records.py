@@ -1,0 +1,156 @@
+"""The records of a DOE sweep (:mod:`tsto_mdo.drivers.doe`): what is recorded and how it is read back.
+
+Each structure group of a run attempt writes one SQLite file per rank and, before its
+cases run, a JSON side file listing their case ids in generator order
+(:func:`_write_json_atomic`); :func:`read_records` joins them (and the closed-point
+records of :mod:`tsto_mdo.drivers.doe_close`) into one :class:`CaseRecord` per case id.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import re
+import sqlite3
+from pathlib import Path
+
+import numpy as np
+
+from ..components.errors import discipline_from_traceback
+from .. import names
+from ..groups.mission import DISCIPLINES
+from ..reporting.mission_summary import keys_by_discipline
+from ..outdir import atomic_write_text
+
+
+# --------------------------------------------------------------------------- outputs
+# Recorded quantities: every summary key (Contract 2) the model computes, each read from the
+# variable its key names (tsto_mdo.names), by the discipline that computes it
+OUTPUT_DISCIPLINES: dict[str, str] = {key: d for d, keys in keys_by_discipline().items() for key in keys}
+OUTPUTS = tuple(OUTPUT_DISCIPLINES)
+DEFAULT_OUTPUTS = (
+    "staging.velocity_m_s", "first_stage.delta_v_m_s.aerodynamic_loss",
+    "first_stage.dry_mass_kg", "upper_stage.delta_v_m_s.total",
+    "upper_stage.propellant_remaining_kg", "return.effective_gliding_range_km",
+    "return.downrange_at_landing_km", "return.peak_heat_flux_kW_m2",
+)
+
+
+def _write_json_atomic(path: Path, data) -> None:
+    atomic_write_text(path, json.dumps(data, indent=1))
+
+
+# --------------------------------------------------------------------------- reading records
+@dataclasses.dataclass
+class CaseRecord:
+    case_id: str
+    success: bool
+    message: str
+    outputs: dict  # OUTPUTS name -> float (NaN where not computed)
+    source: str  # the SQLite (or closed-point JSON) file it came from
+    extra: dict = dataclasses.field(default_factory=dict)  # closure.* columns of a closed sweep
+
+
+def short_message(msg: str) -> str:
+    """The reason of a recorded failure: the exception line of OpenMDAO's traceback."""
+    lines = [ln.strip() for ln in (msg or "").strip().splitlines() if ln.strip()]
+    for ln in reversed(lines):
+        if re.match(r"^[\w.]*(Error|Exception|Interrupt)\b", ln) or "Error:" in ln:
+            return re.sub(r"^openmdao\.core\.analysis_error\.", "", ln)
+    return lines[-1] if lines else ""
+
+
+_PARTS = ("input",) + DISCIPLINES  # the model's execution order
+
+
+def _valid_parts(success: bool, msg: str) -> tuple[str, ...]:
+    """Model parts whose recorded outputs belong to the case.
+
+    After a failure, the parts that ran before the failing one hold this case's values; the
+    failing part and those after it hold the previous case's (stale), so they are dropped.
+    The failing discipline is the type of the recorded error (a DisciplineAnalysisError);
+    any other failure (a solver's, say) keeps only the inputs.
+    """
+    if success:
+        return _PARTS
+    discipline = discipline_from_traceback(msg)
+    if discipline is None:
+        return _PARTS[:1]
+    return _PARTS[:_PARTS.index(discipline)]
+
+
+def _parse_counter(name: str) -> int:
+    return int(name.rsplit("|", 1)[1])
+
+
+def read_records(records: Path) -> dict[str, CaseRecord]:
+    """Every recorded case in ``records`` (all attempts, groups and ranks), by case id."""
+    import openmdao.api as om
+    out: dict[str, CaseRecord] = {}
+    if not records.is_dir():
+        return out
+    for side in sorted(records.glob("*.json")):
+        try:
+            meta = json.loads(side.read_text())
+        except (OSError, json.JSONDecodeError):
+            continue
+        ids, size = meta["ids"], meta.get("size", 1)
+        for r, fname in enumerate(meta["files"]):
+            path = records / fname
+            if not path.is_file():
+                continue
+            try:
+                reader = om.CaseReader(str(path))
+                case_names = reader.list_cases("driver", recurse=False, out_stream=None)
+            except Exception:  # a file cut short before its metadata: it holds no case
+                continue
+            for name in case_names:
+                k = _parse_counter(name)
+                idx = k if meta.get("mode") != "parallel" else r + k * size
+                if idx >= len(ids):
+                    continue
+                cid = ids[idx]
+                if cid in out:
+                    continue  # first record wins (a duplicate cannot arise unless two runs race)
+                case = reader.get_case(name)
+                ok = bool(case.success)
+                valid = _valid_parts(ok, case.msg)
+                vals = {}
+                for key, part in OUTPUT_DISCIPLINES.items():
+                    source = names.SUMMARY_ECHOES.get(key, key)
+                    # a key that echoes a model input is valid in every record, even a failed one
+                    part = part if names.variable(source) in case.outputs else "input"
+                    try:
+                        vals[key] = (float(np.asarray(case.get_val(names.variable(source),
+                                                                   units=names.units(key))).ravel()[0])
+                                     if part in valid else math.nan)
+                    except (KeyError, RuntimeError, ValueError, TypeError):
+                        vals[key] = math.nan
+                out[cid] = CaseRecord(cid, ok, "" if ok else short_message(case.msg), vals, path.name)
+    from .doe_close import read_closed_records
+    for cid, rec in read_closed_records(records).items():
+        if cid not in out:
+            vals = {k: float(rec["outputs"].get(k, math.nan)) for k in OUTPUTS}
+            out[cid] = CaseRecord(cid, bool(rec["success"]), rec["message"], vals, "closed", rec["extra"])
+    return out
+
+
+def count_recorded(records: Path, attempt: str) -> tuple[int, int]:
+    """(cases recorded, of which failed) by one attempt, read straight from SQLite (progress)."""
+    done = failed = 0
+    for path in records.glob(f"{attempt}-*.sql*"):
+        if path.suffix == ".json" or path.name.endswith("_meta"):
+            continue
+        try:
+            con = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=0.2)
+            try:
+                rows = con.execute("SELECT success FROM driver_iterations").fetchall()
+            finally:
+                con.close()
+        except sqlite3.Error:
+            continue
+        done += len(rows)
+        failed += sum(1 for (s,) in rows if not s)
+    from .doe_close import count_closed
+    closed_done, closed_failed = count_closed(records, attempt)
+    return done + closed_done, failed + closed_failed
