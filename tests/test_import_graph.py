@@ -5,7 +5,7 @@ inside functions (lazy imports) included: a lazy import hides a circle from Pyth
 import machinery but not from the reader, who still has two modules that each need the
 other. Layers, from the top: cli -> drivers -> reporting -> groups -> components ->
 trajectory -> aero -> physics / environment -> the package's base modules (case,
-constants, outdir, data, optimizer_drivers). A module may import its own layer or any
+constants, outdir, data, optimizer_drivers, names). A module may import its own layer or any
 lower one.
 
 An import may be exempted by a comment ``# import-graph: <reason>`` on the line above it.
@@ -24,7 +24,7 @@ EXEMPT = "# import-graph:"
 LAYERS = {
     "cli": 9, "drivers": 8, "reporting": 7, "groups": 6, "components": 5, "trajectory": 4,
     "aero": 3, "physics": 2, "environment": 2,
-    "case": 1, "constants": 1, "outdir": 1, "data": 1, "optimizer_drivers": 1, "__init__": 1,
+    "case": 1, "constants": 1, "outdir": 1, "data": 1, "optimizer_drivers": 1, "names": 1, "__init__": 1,
 }
 
 
