@@ -12,10 +12,10 @@ Factors (``[[doe.factors]] name = ...``)
     ``first_stage.wing.panels[0].span_m`` / ``root_chord_m`` / ``tip_chord_m`` / ``le_sweep_deg``,
     ``upper_stage.steering[1].aoa_deg``, ``trajectory.boostback.reserve_fraction``,
     ``uncertainty.first_stage_dry_mass``, ``mission.launch_site.latitude_deg``,
-    ``mission.payload_mass_kg`` ... Keys that are model inputs (:func:`input_for_key`: the
-    Mission's case inputs, asked of the model) are set by the DOEDriver on one problem;
-    any other key (launch elevation, the drag uncertainty factors, fuselage layout, ...)
-    changes options of the model, so the problem is rebuilt per distinct value from
+    ``mission.payload_mass_kg`` ... Keys that are model inputs
+    (:func:`.doe_plan.input_for_key`: the Mission's case inputs, asked of the model) are
+    set by the DOEDriver on one problem; any other key (launch elevation, the drag
+    uncertainty factors, fuselage layout, ...) changes options of the model, so the problem is rebuilt per distinct value from
     ``with_overrides`` (cases are grouped so that each structure is built once). So is
     ``upper_stage.steering[i].end_flight_path_angle_deg``: whether a step ends on an angle
     at all is an option of the upper-stage component.
@@ -30,9 +30,9 @@ Factors (``[[doe.factors]] name = ...``)
     the other factors are applied to it.
 
 Every case is identified by a stable hash of its factor values and of the configuration
-it is applied to (:func:`case_id`). Records live in ``OUT/records/`` (one SQLite file per
-run attempt, structure group and MPI rank, with a JSON side file listing the case ids
-in generator order); re-running the same command skips every case already recorded, so
+it is applied to (:func:`.doe_plan.case_id`). Records live in ``OUT/records/`` (one
+SQLite file per run attempt, structure group and MPI rank, with a JSON side file listing
+the case ids in generator order); re-running the same command skips every case already recorded, so
 an interrupted sweep (Ctrl-C, killed process, lost machine) finishes without losing or
 repeating a case. ``--fresh`` discards the records.
 
