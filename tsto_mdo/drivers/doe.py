@@ -15,8 +15,9 @@ Factors (``[[doe.factors]] name = ...``)
     ``mission.payload_mass_kg`` ... Keys that are model inputs
     (:func:`.doe_plan.input_for_key`: the Mission's case inputs, asked of the model) are
     set by the DOEDriver on one problem; any other key (launch elevation, the drag
-    uncertainty factors, fuselage layout, ...) changes options of the model, so the problem is rebuilt per distinct value from
-    ``with_overrides`` (cases are grouped so that each structure is built once). So is
+    uncertainty factors, fuselage layout, ...) changes options of the model, so the problem
+    is rebuilt per distinct value from ``with_overrides`` (cases are grouped so that each
+    structure is built once). So is
     ``upper_stage.steering[i].end_flight_path_angle_deg``: whether a step ends on an angle
     at all is an option of the upper-stage component.
   * ``wing.aspect_ratio_factor`` f: every panel's span x sqrt(f) and root/tip chords
