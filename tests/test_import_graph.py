@@ -5,7 +5,7 @@ inside functions (lazy imports) included: a lazy import hides a circle from Pyth
 import machinery but not from the reader, who still has two modules that each need the
 other. Layers, from the top: cli -> drivers -> reporting -> groups -> components ->
 trajectory -> aero -> physics / environment -> the package's base modules (case,
-constants, outdir, data, optimizer_drivers). A module may import its own layer or any
+constants, outdir, data, optimizer_drivers, names). A module may import its own layer or any
 lower one.
 
 An import may be exempted by a comment ``# import-graph: <reason>`` on the line above it.
