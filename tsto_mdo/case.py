@@ -233,8 +233,10 @@ class Reentry:
     # n = (L cos a + D sin a)/(m g0), the quantity the structure is sized for
     # (structure.ultimate_load_factor = 1.5 x the limit load); the turn's bank stays as set
     max_load_factor: float = spec(0.0, lo=0.0, hi=50.0)
-    # floor of the re-entry dive: return.reentry_floor_margin_km = lowest re-entry altitude
-    # minus this (above the runway), a smooth margin for optimizers and sweeps
+    # floor of the re-entry dive: return.reentry_floor_margin_km = lowest altitude of the dive
+    # (the re-entry phases and the turn down to its bottom) minus this (above the runway), a
+    # smooth margin for optimizers and sweeps; a dive through the runway altitude is flown on
+    # through a virtual terrain, so the margin goes negative instead of the analysis failing
     floor_altitude_km: float = spec(0.0, lo=0.0, hi=60.0)
 
 

@@ -103,6 +103,8 @@ def constraint_specs(config: CaseConfig) -> list[tuple[str, float | None, float 
         # only where no steering can keep it
         del specs["upper_stage_cutoff_flight_path_angle_deg"]
         specs["upper_stage_coast_floor_margin_km"] = (0.0, None, 1.0)
+    if config.trajectory.reentry.max_load_factor > 0 or config.trajectory.reentry.floor_altitude_km > 0:
+        specs["reentry_floor_margin_km"] = (0.0, None, 1.0)  # the load-limited dive clears the floor
     for name, attr in LIMITS:
         limit = getattr(config.limits, attr)
         if limit > 0:

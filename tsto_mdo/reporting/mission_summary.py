@@ -11,6 +11,15 @@ from ..groups.mission import LIMITS, mission_results
 from .summary import format_stage_columns, format_table, vehicle_report
 
 
+def reentry_floor_binds(config, margin: float | None = None) -> bool:
+    """Whether the re-entry floor margin is one of the design's requirements: the case limits
+    the return's load factor or sets a floor, or the dive went below the runway (a negative
+    margin, flown on through the virtual terrain, is a failed requirement in any case)."""
+    ree = config.trajectory.reentry
+    return bool(ree.max_load_factor > 0 or ree.floor_altitude_km > 0
+                or (margin is not None and margin < 0.0))
+
+
 def constraint_table(summary: dict, config) -> list[dict]:
     """Constraint margins with pass/fail: back on the runway, orbit reached, case limits."""
     rows = []
@@ -27,6 +36,10 @@ def constraint_table(summary: dict, config) -> list[dict]:
         v = us["coast_floor_margin_km"]  # steps: >= 0 or the analysis fails, no row
         rows.append({"name": "upper-stage coast-floor margin [km] >= 0", "value": v, "limit": 0.0,
                      "margin": v, "passed": v >= -1e-6})
+    if "reentry_floor_margin_km" in ret and reentry_floor_binds(config, ret["reentry_floor_margin_km"]):
+        v = ret["reentry_floor_margin_km"]
+        rows.append({"name": "re-entry floor margin [km] >= 0", "value": v, "limit": 0.0,
+                     "margin": v, "passed": v >= 0.0})
     for name, attr in LIMITS:
         limit = getattr(config.limits, attr)
         if limit > 0 and name in ret:  # limit names are keys of the return object

@@ -17,6 +17,12 @@ thrust on/off) and a located end event (``scipy.integrate.solve_ivp`` events):
    modulating alpha (drag modulation, see :meth:`_Flight.alpha_heat_track`);
    ``reentry_3`` alpha of max L/D until the pull-out Mach.
 5. ``turn``: unpowered, alpha 25 deg, bank 45 deg (Eq. 3.9-3.11), heading a state.
+
+   A dive that reaches the runway altitude (a load-limited pull-out, issue 12) is not an
+   AnalysisError: from re-entry to the end of the turn the flight goes on below the runway
+   through a virtual terrain (the standard atmosphere to -5 km, held below), so that the
+   dive's lowest altitude and ``reentry_floor_margin_km`` fall smoothly below zero; the
+   glide and landing then report a landing where the return ended (far from the runway).
 6. ``boostback`` (option, section 5.4) then ``glideback`` at alpha of max L/D(M) to the
    screen height.
 7. ``flare`` at constant alpha to gamma = 0 (or ground contact), ``landing_run`` braking
@@ -50,7 +56,7 @@ from scipy.integrate import solve_ivp
 from ..aero.table import AeroTable
 from ..case import Trajectory
 from ..constants import G0, R_EARTH
-from ..environment.atmosphere import atmosphere_scalar, log_density_slope_scalar
+from ..environment.atmosphere import H_MIN, atmosphere_scalar, log_density_slope_scalar
 from ..environment.gravity import gravity_scalar
 from ..physics.heating import heat_flux_coefficient, stagnation_heat_flux_scalar
 from .history import History
@@ -60,6 +66,11 @@ from .states import StageThrust, StagingState
 FT = 0.3048
 DEG = math.pi / 180.0
 V_STALL_MIN = 10.0  # flight below this speed [m/s] is a stall (no usable lift)
+# Virtual terrain of the return (see _Flight.segment): below the atmosphere table's floor the
+# air is held at its -5 km state; a dive deeper than this below the runway is no pull-out at
+# all and stays an AnalysisError
+H_VIRTUAL_FLOOR = H_MIN + 1.0
+VIRTUAL_DEPTH_MAX = 50.0e3
 
 # state vector layout
 IX, IH, IV, IG, IM, IPSI, IY, ILG, ILA, ILS, ILP, ILF = range(12)
@@ -233,16 +244,36 @@ class _Flight:
         self.q_track = 0.0
         self.n_cap = 0.0  # load-factor limit of the current segment (0 = none)
         self.friction = 0.0
+        self.virtual = False  # return segment flown on through the virtual terrain
+        self.virtual_return = False  # the return's dive is (see _reentry)
+        self.watched = {}  # label -> (t, y) of its first non-terminal "watch" event
         self.history = History()
         self.end_times = {}
 
     # ------------------------------------------------------------------ environment
-    def env(self, y):
-        h = y[IH]
+    def atm_altitude(self, h):
+        """Altitude [m] at which the atmosphere is read: h itself, except in the virtual
+        terrain of a return segment, where the air below the table's floor (-5 km) is held at
+        the floor's state (the standard atmosphere covers the first 5 km below sea level)."""
+        if self.virtual and h < H_VIRTUAL_FLOOR:
+            return H_VIRTUAL_FLOOR
         if not (-4999.0 < h < 999e3):
             raise AnalysisError(f"first-stage trajectory, segment '{self.mode}': altitude "
                                 f"{h / 1e3:.1f} km left the atmosphere model range")
-        T, p, rho, a, _mu = atmosphere_scalar(h)
+        return h
+
+    def atm(self, h):
+        """(T, p, rho, a, mu) at altitude h (see :meth:`atm_altitude`)."""
+        return atmosphere_scalar(self.atm_altitude(h))
+
+    def dlnrho_dh(self, h):
+        """d(ln rho)/dh of :meth:`atm` (0 where the virtual air is held constant)."""
+        h_a = self.atm_altitude(h)
+        return 0.0 if h_a != h else log_density_slope_scalar(h)
+
+    def env(self, y):
+        h = y[IH]
+        T, p, rho, a, _mu = self.atm(h)
         return p, rho, a, gravity_scalar(h)
 
     def thrust(self, p):
@@ -325,7 +356,7 @@ class _Flight:
         """
         V, gam, m, h = y[IV], y[IG], y[IM], y[IH]
         qdot = stagnation_heat_flux_scalar(rho, V, self.k_heat, self.n1, self.n2)
-        slope = log_density_slope_scalar(h)
+        slope = self.dlnrho_dh(h)
         target = -self.s.reentry.heat_flux_gain_per_s * math.log(max(qdot, 1e-30) / self.q_track)
         vdot_req = (target - self.n1 * slope * V * math.sin(gam)) * V / self.n2
         drag_req = m * (-vdot_req - g * math.sin(gam))
@@ -387,24 +418,43 @@ class _Flight:
 
     # ------------------------------------------------------------------ segment runner
     def segment(self, label, t0, y0, t_cap, events, *, mode, thrust=False, bank=0.0,
-                ground=False, alpha=0.0, max_step=np.inf, fail_events=True, n_cap=0.0):
+                ground=False, alpha=0.0, max_step=np.inf, fail_events=True, n_cap=0.0,
+                virtual=False, watch=None):
         """Integrate one segment to its first terminal event.
 
         ``events`` is a list of (name, func(t, y), direction); returns (name, t, y).
         Added unless ``fail_events`` is False: ground impact and stall, which raise.
+        ``virtual`` (the return from re-entry to the glide): the runway does not stop the
+        flight; it goes on below it through a virtual terrain (:meth:`atm_altitude`), so that
+        the dive's lowest altitude, hence ``reentry_floor_margin_km``, keeps falling
+        smoothly below zero instead of ending in an AnalysisError; a dive more than
+        ``VIRTUAL_DEPTH_MAX`` below the runway still raises. ``watch``: one (name, func,
+        direction) located without ending the segment (its first (t, y) is kept in
+        ``self.watched[label]``); neither changes the integration of a flight that never
+        goes below the runway.
         """
         self.mode, self.thrust_on, self.bank, self.ground = mode, thrust, bank, ground
         self.fixed_alpha = alpha
         self.n_cap = n_cap
+        self.virtual = virtual
         evs = list(events)
         if fail_events and not ground:
-            evs.append(("__ground", lambda t, y: y[IH] - self.h_ground, -1))
+            if virtual:
+                h_abyss = self.h_ground - VIRTUAL_DEPTH_MAX
+                evs.append(("__abyss", lambda t, y: y[IH] - h_abyss, -1))
+            else:
+                evs.append(("__ground", lambda t, y: y[IH] - self.h_ground, -1))
             evs.append(("__stall", lambda t, y: y[IV] - V_STALL_MIN, -1))
         funcs = []
         for _name, f, direction in evs:
             fn = (lambda f: lambda t, y: f(t, y))(f)
             fn.terminal = True
             fn.direction = direction
+            funcs.append(fn)
+        if watch is not None:
+            fn = (lambda f: lambda t, y: f(t, y))(watch[1])
+            fn.terminal = False
+            fn.direction = watch[2]
             funcs.append(fn)
         try:
             sol = solve_ivp(self.rhs, (t0, t0 + t_cap), y0, method="RK45", events=funcs,
@@ -433,6 +483,15 @@ class _Flight:
             y_arr = np.column_stack([y_arr, ye])
         self.record(label, t_arr, y_arr)
         self.end_times[label] = float(te)
+        if watch is not None:
+            k = len(evs)
+            seen = sol.t_events[k] <= te
+            self.watched[label] = ((float(sol.t_events[k][seen][0]), np.array(sol.y_events[k][seen][0]))
+                                   if seen.any() else None)
+        if name == "__abyss":
+            raise AnalysisError(f"first-stage trajectory, segment '{label}': the return dives "
+                                f"more than {VIRTUAL_DEPTH_MAX / 1e3:.0f} km below the runway "
+                                f"(t = {te:.1f} s, V = {ye[IV]:.0f} m/s): no pull-out")
         if name == "__ground":
             raise AnalysisError(f"first-stage trajectory, segment '{label}': the vehicle hits "
                                 f"the ground at t = {te:.1f} s (V = {ye[IV]:.0f} m/s)")
@@ -505,15 +564,17 @@ def simulate_first_stage(inp: FirstStageInputs) -> FirstStageResult:
     t, y = _reentry(f, s, t, y)
     altitude_after = float(y[IH])
     screen_gl = h0 + s.glideback.screen_height_ft * FT
+    dive_bottom = None
     if not s.air_launch.enabled:
-        t, y = _turn(f, s, t, y, screen_gl)
+        t, y, dive_bottom = _turn(f, s, t, y, screen_gl)
     glide_start = float(y[IX])
     t, y = _glideback(f, s, t, y, reserve, screen_gl)
     landing_downrange = float(y[IX])
     t, y, landing_run = _landing(f, s, t, y, h0)
 
     ret = _return_summary(f.history, s, staging.time, h0, reentry_downrange, altitude_after,
-                          glide_start, landing_downrange, landing_run, takeoff_run)
+                          glide_start, landing_downrange, landing_run, takeoff_run,
+                          dive_bottom)
     return FirstStageResult(staging=staging, delta_v=budget, ret=ret, history=f.history,
                             n_rhs=f.n_rhs, segment_end_times=dict(f.end_times),
                             staging_mass=staging_mass)
@@ -655,30 +716,35 @@ def _reentry(f: _Flight, s, t, y):
     caps, ree = s.time_caps, s.reentry
     t_re0 = t
     a_max = ree.max_aoa_deg * DEG
-    mach_po = ("pullout", lambda t_, y_: y_[IV] / atmosphere_scalar(y_[IH])[3] - ree.pullout_mach,
-               -1)
+    mach_po = ("pullout", lambda t_, y_: y_[IV] / f.atm(y_[IH])[3] - ree.pullout_mach, -1)
 
     def dlnq(t_, y_):
         """d ln(q_heat)/dt; zero at the heat-flux peak."""
         p, rho, a, g, alpha, M, L, D, T = f.forces(t_, y_)
         vdot = -D / y_[IM] - g * math.sin(y_[IG])
-        return (f.n1 * log_density_slope_scalar(y_[IH]) * y_[IV] * math.sin(y_[IG])
+        return (f.n1 * f.dlnrho_dh(y_[IH]) * y_[IV] * math.sin(y_[IG])
                 + f.n2 * vdot / y_[IV])
 
     def heat(y_):
-        return stagnation_heat_flux_scalar(atmosphere_scalar(y_[IH])[2], y_[IV], f.k_heat,
+        return stagnation_heat_flux_scalar(f.atm(y_[IH])[2], y_[IV], f.k_heat,
                                            f.n1, f.n2)
 
     q_ref = ree.reference_heat_flux_kW_m2 * 1e3
     n_cap = ree.max_load_factor
+    # the dive from above the pull-out Mach is flown on through the virtual terrain (its lowest
+    # altitude is the smooth floor margin); an arc that never gets that fast cannot pull out
+    # and still ends on the ground (an AnalysisError)
+    virtual = y[IV] / f.atm(y[IH])[3] > ree.pullout_mach
+    f.virtual_return = virtual
     name, t, y = f.segment("reentry_1", t, y, ree_cap(caps, t, t_re0),
-                           [("peak", dlnq, -1), mach_po], mode="fixed", alpha=a_max, n_cap=n_cap)
+                           [("peak", dlnq, -1), mach_po], mode="fixed", alpha=a_max, n_cap=n_cap,
+                           virtual=virtual)
     if name == "peak":
         q_peak = heat(y)
         if q_peak > q_ref:
             name, t, y = f.segment("reentry_1", t, y, ree_cap(caps, t, t_re0),
                                    [("qref", lambda t_, y_: heat(y_) - q_ref, -1), mach_po],
-                                   mode="fixed", alpha=a_max, n_cap=n_cap)
+                                   mode="fixed", alpha=a_max, n_cap=n_cap, virtual=virtual)
             f.q_track = q_ref
         else:  # peak below the reference: hold the peak value (thesis 3.1.4)
             f.q_track = q_peak
@@ -693,24 +759,42 @@ def _reentry(f: _Flight, s, t, y):
 
         if track_end(t, y) > 0.0:
             name, t, y = f.segment("reentry_2", t, y, ree_cap(caps, t, t_re0),
-                                   [("alpha_ld", track_end, -1), mach_po], mode="heat_track", n_cap=n_cap)
-    if name != "pullout" and y[IV] / atmosphere_scalar(y[IH])[3] > ree.pullout_mach:
+                                   [("alpha_ld", track_end, -1), mach_po], mode="heat_track", n_cap=n_cap,
+                                   virtual=virtual)
+    if name != "pullout" and y[IV] / f.atm(y[IH])[3] > ree.pullout_mach:
         name, t, y = f.segment("reentry_3", t, y, ree_cap(caps, t, t_re0), [mach_po],
-                               mode="max_ld", n_cap=n_cap)
+                               mode="max_ld", n_cap=n_cap, virtual=virtual)
     return t, y
 
 
 def _turn(f: _Flight, s, t, y, screen_gl: float):
-    """Segment 5 (3.1.5, Eq. 3.9-3.11): banked unpowered turn back towards the runway."""
-    name, t, y = f.segment("turn", t, y, s.time_caps.turn_s,
-                           [("heading", _ev(IPSI, s.turn.heading_change_deg * DEG), 1),
-                            ("screen", _ev(IH, screen_gl), -1)],
+    """Segment 5 (3.1.5, Eq. 3.9-3.11): banked unpowered turn back towards the runway.
+
+    Returns (t, y, dive bottom): the turn is flown to its heading whatever its altitude
+    (virtual terrain below the runway, see :meth:`_Flight.segment`; a turn that ends below
+    the screen height has no glide). When the re-entry hands over still descending (the
+    pull-out Mach comes before the bottom of the dive), the dive goes on into the turn: its
+    bottom is the first gamma = 0 of the turn (dh/dt = V sin gamma, Eq. 3.3), located as an
+    event, or the turn's end if it never levels; None when the turn starts climbing. After a
+    re-entry that never got above the pull-out Mach (no virtual terrain, see _reentry) the
+    turn must end above the screen height, or it is an AnalysisError."""
+    descending = y[IG] < 0.0
+    virtual = f.virtual_return
+    events = [("heading", _ev(IPSI, s.turn.heading_change_deg * DEG), 1)]
+    if not virtual:
+        events.append(("screen", _ev(IH, screen_gl), -1))
+    name, t, y = f.segment("turn", t, y, s.time_caps.turn_s, events,
                            mode="fixed", alpha=s.turn.aoa_deg * DEG,
-                           bank=s.turn.bank_deg * DEG, n_cap=s.reentry.max_load_factor)
+                           bank=s.turn.bank_deg * DEG, n_cap=s.reentry.max_load_factor,
+                           virtual=virtual, watch=("bottom", _ev(IG, 0.0), 1))
     if name == "screen":
         raise AnalysisError("first-stage trajectory, segment 'turn': reaches the screen "
                             "height before completing the turn")
-    return t, y
+    bottom = None
+    if descending:
+        level = f.watched["turn"]
+        bottom = float(level[1][IH]) if level is not None else float(y[IH])
+    return t, y, bottom
 
 
 def _glideback(f: _Flight, s, t, y, reserve: float, screen_gl: float):
@@ -719,6 +803,10 @@ def _glideback(f: _Flight, s, t, y, reserve: float, screen_gl: float):
     caps, n_cap = s.time_caps, s.reentry.max_load_factor
     t_gl0 = t
     name = ""
+    if y[IH] <= screen_gl:
+        # the turn (or an air-launched re-entry) ends below the screen height: no glide, the
+        # landing follows at once (a result, far from the runway: see _return_summary)
+        return t, y
     if reserve > 0.0:
         name, t, y = f.segment("boostback", t, y, caps.glideback_s,
                                [("empty", _ev(IM, y[IM] - reserve), -1),
@@ -734,9 +822,13 @@ def _landing(f: _Flight, s, t, y, h0: float):
     """Segment 7 (3.1.7, Eq. 3.12-3.13): flare to gamma = 0 or ground contact, braking run;
     returns (t, y, landing ground run)."""
     caps = s.time_caps
-    name, t, y = f.segment("flare", t, y, caps.landing_s,
-                           [("level", _ev(IG, 0.0), 1), ("touch", _ev(IH, h0), -1)],
-                           mode="fixed", alpha=s.landing.flare_aoa_deg * DEG, fail_events=False)
+    if y[IH] > h0:
+        name, t, y = f.segment("flare", t, y, caps.landing_s,
+                               [("level", _ev(IG, 0.0), 1), ("touch", _ev(IH, h0), -1)],
+                               mode="fixed", alpha=s.landing.flare_aoa_deg * DEG,
+                               fail_events=False)
+    # else the return ended in the virtual terrain below the runway: it "lands" there, with
+    # the braking run of its speed (consistent values of a design that does not return)
     y = y.copy()
     x_td = y[IX]
     y[IH], y[IG] = h0, 0.0
@@ -747,23 +839,32 @@ def _landing(f: _Flight, s, t, y, h0: float):
 
 
 def _return_summary(hist: History, s, staging_time, h0, reentry_downrange, altitude_after,
-                    glide_start, landing_downrange, landing_run, takeoff_run) -> dict:
-    """Contract 2 ``return`` object of a flight from its history and phase-end figures."""
+                    glide_start, landing_downrange, landing_run, takeoff_run,
+                    dive_bottom=None) -> dict:
+    """Contract 2 ``return`` object of a flight from its history and phase-end figures.
+
+    ``min_reentry_altitude_km`` is the bottom of the re-entry dive: the lowest altitude of the
+    re-entry phases, or ``dive_bottom`` (the dive's continuation into the turn, see _turn)
+    when lower. It and ``reentry_floor_margin_km`` go below zero smoothly when the dive goes
+    through the runway altitude (virtual terrain): the design is then infeasible through the
+    margin, and the glide and landing report a landing where the return ended."""
     air = s.air_launch.enabled
     flying = ~np.isin(hist.segment, ["takeoff_run", "landing_run"])
     ret_mask = hist.time >= staging_time
     reentry = np.isin(hist.segment, ["reentry_1", "reentry_2", "reentry_3"])
     if not reentry.any():  # an arc that never re-enters through the phases: the whole return
         reentry = ret_mask
+    h_min = float(np.min(hist.altitude[reentry]))
+    if dive_bottom is not None:
+        h_min = min(h_min, dive_bottom)
     return {
         "reentry_downrange_km": reentry_downrange / 1e3,
         "peak_heat_flux_kW_m2": float(np.max(hist.heat_flux[ret_mask])) / 1e3,
         "altitude_after_reentry_km": altitude_after / 1e3,
         "max_dynamic_pressure_kPa": float(np.max(hist.dynamic_pressure)) / 1e3,
         "max_load_factor": float(np.max(hist.load_factor[flying])),
-        "min_reentry_altitude_km": float(np.min(hist.altitude[reentry])) / 1e3,
-        "reentry_floor_margin_km": (float(np.min(hist.altitude[reentry])) - h0) / 1e3
-        - s.reentry.floor_altitude_km,
+        "min_reentry_altitude_km": h_min / 1e3,
+        "reentry_floor_margin_km": (h_min - h0) / 1e3 - s.reentry.floor_altitude_km,
         "glide_start_downrange_km": glide_start / 1e3,
         "effective_gliding_range_km": (glide_start - landing_downrange) / 1e3
         if not air else (landing_downrange - glide_start) / 1e3,
