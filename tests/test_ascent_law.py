@@ -33,12 +33,16 @@ def test_thesis_law_is_the_default(inputs):
 
 
 def test_pull_up_delay_holds_gamma_then_pulls_up(inputs):
+    """The delay counts from the moment the climb law leaves its gamma-hold floor (measured
+    11.51 s after the screen height on the baseline: below ~200 m/s the lift at alpha of max
+    L/D is short of the weight), so that it acts from 0 s."""
     res = _fly(inputs, delay=20.0)
     h = res.history
     seg = h.segment == "ascent_accelerate"
     assert seg.sum() > 3
     assert np.ptp(h.gamma[seg]) < math.radians(0.05)  # flight-path angle held
-    assert h.time[seg][-1] - h.time[seg][0] == pytest.approx(20.0, abs=1e-6)
+    assert h.time[seg][0] == pytest.approx(res.segment_end_times["takeoff_climb"], abs=1e-9)
+    assert h.time[seg][-1] - h.time[seg][0] == pytest.approx(11.51 + 20.0, abs=0.05)
     # a later pull-up trades gravity loss for aerodynamic loss; total delta-V is Tsiolkovsky's
     base = _fly(inputs)
     assert res.delta_v.gravity_loss < base.delta_v.gravity_loss - 5.0
@@ -50,12 +54,57 @@ def test_pull_up_delay_holds_gamma_then_pulls_up(inputs):
 
 
 def test_longer_delay_lower_gravity_loss(inputs):
-    """Measured: 20 / 40 s of delay save 13 / 140 m/s of gravity loss for 12 / 128 m/s more
-    drag loss. The first ~10 s change nothing: at low speed the climb law sits on its
-    gamma-hold floor anyway, so holding gamma there is what it flies regardless."""
+    """Measured: 5 / 20 / 40 s of delay save 4.9 / 74.8 / 239 m/s of gravity loss. The delay
+    acts from 0 s: counted from the screen height it changed nothing for its first ~12 s (the
+    climb law sits on its gamma-hold floor there anyway)."""
     g = {d: _fly(inputs, delay=d).delta_v.gravity_loss for d in (0.0, 5.0, 20.0, 30.0, 40.0)}
-    assert g[5.0] == pytest.approx(g[0.0], rel=1e-6)
-    assert g[0.0] > g[20.0] > g[30.0] > g[40.0]
+    assert g[0.0] - g[5.0] == pytest.approx(4.94, abs=0.1)
+    assert g[0.0] > g[5.0] > g[20.0] > g[30.0] > g[40.0]
+
+
+def test_a_vanishing_delay_is_the_thesis_law(inputs):
+    """Delay -> 0: the thesis trajectory to solver noise (the hold and the climb's floor are the
+    same law; only the integrator restarts at the floor's end)."""
+    base, tiny = _fly(inputs), _fly(inputs, delay=1e-9)
+    assert tiny.staging.velocity == pytest.approx(base.staging.velocity, abs=0.02)
+    assert tiny.delta_v.gravity_loss == pytest.approx(base.delta_v.gravity_loss, abs=0.01)
+    assert tiny.ret["downrange_at_landing_km"] == pytest.approx(base.ret["downrange_at_landing_km"],
+                                                                abs=0.005)
+
+
+def _central(inputs, key, x, h, out):
+    return (out(_fly(inputs, **{key: x + h})) - out(_fly(inputs, **{key: x - h}))) / (2.0 * h)
+
+
+RESPONSES = {"staging velocity": lambda r: r.staging.velocity,
+             "gravity loss": lambda r: r.delta_v.gravity_loss,
+             "downrange at landing": lambda r: r.ret["downrange_at_landing_km"]}
+
+
+@pytest.mark.parametrize("response", list(RESPONSES))
+def test_the_free_ascent_response_is_smooth(inputs, response):
+    """What an optimizer differentiates (`tsto close --free-ascent`): central differences at
+    two step sizes agree. Extra alpha at the baseline point 0 (steps 0.05 / 0.1 deg; measured
+    within 1.5 %); the delay inside the range that used to be flat (4 s; steps 0.5 / 1 s;
+    within 0.4 % measured on the speed and the loss, its downrange effect is near the
+    integrator noise and is not checked). Tolerance 3 %."""
+    out = RESPONSES[response]
+    d1, d2 = (_central(inputs, "extra", 0.0, h, out) for h in (0.05, 0.1))
+    assert d1 == pytest.approx(d2, rel=0.03)
+    assert abs(d1) > {"staging velocity": 5.0, "gravity loss": 15.0, "downrange at landing": 1.5}[response]
+    if response != "downrange at landing":
+        e1, e2 = (_central(inputs, "delay", 4.0, h, out) for h in (0.5, 1.0))
+        assert e1 == pytest.approx(e2, rel=0.03)
+        assert abs(e1) > {"staging velocity": 0.05, "gravity loss": 1.0}[response]
+
+
+def test_the_delay_starts_smoothly_at_its_bound(inputs):
+    """At delay 0 (the bound, the thesis law) the response starts quadratically: no dead zone
+    (it used to be exactly flat for ~12 s), no kink (measured: -0.22 / -0.84 m/s of gravity
+    loss at 1 / 2 s, ratio 3.9)."""
+    g0 = _fly(inputs).delta_v.gravity_loss
+    g1, g2 = (_fly(inputs, delay=d).delta_v.gravity_loss - g0 for d in (1.0, 2.0))
+    assert g1 < -0.1 and 3.0 < g2 / g1 < 4.5
 
 
 def test_extra_pull_up_alpha_is_continuous_at_zero(inputs):

@@ -206,11 +206,16 @@ class Ascent:
 
     The thesis flies alpha of maximum L/D from the screen height (both keys 0). Their free
     values make the ascent optimisable (thesis 6.2, "First stage trajectory design"): a
-    climb at the take-off flight-path angle for ``pullup_delay_s`` after the screen height
-    before the pull-up starts (the vehicle gains speed first), and an angle of attack
-    ``pullup_extra_aoa_deg`` above alpha of max L/D during it (a faster pull-up); both leave
-    the law continuous at 0, and both act at once (a delay, unlike a start speed, has no
-    range where it changes nothing).
+    climb at the take-off flight-path angle for ``pullup_delay_s`` before the pull-up starts
+    (the vehicle gains speed first), counted from the moment the thesis law itself leaves its
+    gamma-hold floor (about 11.5 s after the screen height on the baseline: counted from the
+    screen height, the first ~12 s of delay changed nothing, a flat response an optimizer
+    cannot use), and an angle of attack ``pullup_extra_aoa_deg`` above alpha of max L/D during
+    it (a faster pull-up). Both leave the law continuous at 0 and act from 0. The response to
+    the extra alpha has a kink at 0 (one-sided slopes differ by ~1.6x): alpha of max L/D is a
+    node of the table's alpha grid, where the piecewise-linear C_D(alpha) changes slope; no
+    parametrisation that keeps the thesis law at its default removes it (a finer
+    ``aero.alpha_step_deg`` shrinks it).
     """
     pullup_delay_s: float = spec(0.0, lo=0.0, hi=120.0)
     pullup_extra_aoa_deg: float = spec(0.0, lo=-10.0, hi=20.0)

@@ -19,6 +19,15 @@ cannot analyse: the baseline's coast-below-80-km cliff); if even that fails,
 :class:`OptimizationAborted` ends the run with the reason, and the best feasible design
 evaluated so far is kept by the caller. A gradient is never reused from another point.
 
+The model's finite differences step each design variable relatively (``rel_avg``: fd_step x
+|x|). For a variable at or next to zero that step collapses to OpenMDAO's minimum, 1e-12, and
+the "derivative" is integrator noise over 1e-12 (measured on the free-ascent closure at the
+thesis ascent, pull-up delay and extra alpha both 0: d downrange/d delay = -7.6e8 m/s and
+d downrange/d extra alpha = -6.4e7 m/deg, against -2.0e3 m/deg by a 0.02 deg step; SLSQP then
+stopped with "inequality constraints incompatible"). At such a point (a variable within
+``NEAR_ZERO`` of its range from 0) the whole gradient is taken by the differences in the scaled
+design variables instead (central, step ``fallback_step`` of the bounds).
+
 OpenMDAO has no public API for writing drivers. The private members used here are listed
 in :data:`OPENMDAO_INTERNALS` and checked by tests/test_optimize_internals.py, and
 pyproject.toml pins the OpenMDAO versions they were tested with.
@@ -50,6 +59,9 @@ OPENMDAO_INTERNALS = (
 OPENMDAO_SETUP_ATTRIBUTES = ("_designvars", "_cons", "_objs", "_autoscaler", "_vectors")
 
 INF = 1e20  # IPOPT's "no bound" (its nlp_{lower,upper}_bound_inf default +-1e19)
+# a design variable closer to 0 than this fraction of its scaled range has no usable relative
+# finite-difference step (see the module docstring)
+NEAR_ZERO = 1e-3
 
 
 class OptimizationAborted(BaseException):
@@ -69,6 +81,7 @@ class _Bookkeeping:
         self.failures: list[str] = []  # every failed evaluation's message
         self.gradient_evaluations = 0
         self.one_sided_gradients = 0  # gradients taken by _one_sided_totals
+        self.near_zero_gradients = 0  # of them: because a variable sits at 0 (NEAR_ZERO)
         self.fallback_step = 1e-3  # its step in the driver-scaled design variables
         self.fallback_runs = 0  # model runs of _one_sided_totals
         self._gradient_point = None  # driver-scaled x of the gradient being computed
@@ -84,21 +97,40 @@ class _Bookkeeping:
             if not self._swallow_failures:
                 raise
 
+    def _near_zero(self) -> bool:
+        """Whether a design variable sits within NEAR_ZERO of its scaled range from 0."""
+        values = self.get_design_var_values(driver_scaling=False)
+        for name, meta in self._designvars.items():
+            scaler = meta.get("total_scaler")
+            scaler = 1.0 if scaler is None else np.abs(scaler)
+            if np.any(np.mean(np.abs(values[name])) * scaler < NEAR_ZERO):
+                return True
+        return False
+
     def _compute_totals(self, of=None, wrt=None, return_format="flat_dict", driver_scaling=True):
-        try:
-            return super()._compute_totals(of=of, wrt=wrt, return_format=return_format,
-                                           driver_scaling=driver_scaling)
-        except om.AnalysisError as exc:
-            self.failures.append(f"gradient: {exc}")
-            error = exc
         x0 = self._gradient_point
-        if (x0 is not None and return_format in ("array", "dict") and driver_scaling and of is not None
-                and list(wrt) == list(self._designvars)):
+        ours = (x0 is not None and return_format in ("array", "dict") and driver_scaling
+                and of is not None and list(wrt) == list(self._designvars))
+        if ours and self._near_zero():  # no usable relative step: differences in the scaled variables
             try:
-                jac = self._one_sided_totals(list(of), x0)
+                jac = self._one_sided_totals(list(of), x0, retake=False)
                 return jac if return_format == "array" else self._as_dict(jac, list(of))
             except om.AnalysisError as exc:
+                self.failures.append(f"gradient: {exc}")
                 error = exc
+        else:
+            try:
+                return super()._compute_totals(of=of, wrt=wrt, return_format=return_format,
+                                               driver_scaling=driver_scaling)
+            except om.AnalysisError as exc:
+                self.failures.append(f"gradient: {exc}")
+                error = exc
+            if ours:
+                try:
+                    jac = self._one_sided_totals(list(of), x0)
+                    return jac if return_format == "array" else self._as_dict(jac, list(of))
+                except om.AnalysisError as exc:
+                    error = exc
         if self.abort_on_failed_gradient:
             self.aborted = f"a finite-difference step of the gradient failed ({error})"
             raise OptimizationAborted(self.aborted) from error
@@ -122,11 +154,13 @@ class _Bookkeeping:
         vals = {**self.get_objective_values(), **self.get_constraint_values()}
         return np.concatenate([np.atleast_1d(vals[n]) for n in names])
 
-    def _one_sided_totals(self, of, x0):
+    def _one_sided_totals(self, of, x0, retake=True):
         """The Jacobian (driver-scaled, rows ``of``) by differences in the driver-scaled design
         variables, step ``fallback_step``: central where both sides can be analysed, one-sided
         where only one can (a point next to a region the model cannot analyse), AnalysisError
-        where neither can. Used when the model's own finite differences step into such a region."""
+        where neither can. Used when the model's own finite differences step into such a region
+        (``retake``), or instead of them at a variable next to zero (not ``retake``: its side
+        runs then stand for the model's central differences in optimize()'s count)."""
         x0 = np.asarray(x0, dtype=float)  # (the failed finite differences may have left the model elsewhere)
         h = self.fallback_step
         self._run_at(x0)
@@ -153,7 +187,11 @@ class _Bookkeeping:
                                            f"of the point at a step of {h:g} (scaled)")
         finally:
             self._run_at(x0)  # leave the model at the point
-        self.one_sided_gradients += 1
+        if retake:
+            self.one_sided_gradients += 1
+        else:
+            self.near_zero_gradients += 1
+            self.fallback_runs -= 2 * x0.size
         return jac
 
     def _report(self, failed: str | None) -> None:

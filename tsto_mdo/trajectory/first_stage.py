@@ -673,7 +673,20 @@ def _ascent(f: _Flight, s, t, y, m_burnout: float):
         bank = 0.0
         delay = s.ascent.pullup_delay_s
         if delay > 0.0:
-            # climb at the take-off flight-path angle for the delay, then pull up
+            # hold the take-off flight-path angle until the climb law leaves its gamma-hold
+            # floor (what the law flies anyway), then for the delay, then pull up: the delay
+            # acts from 0 s (measured from the screen height it changed nothing for ~12 s)
+            def off_floor(t_, y_):
+                p, rho, a, g = f.env(y_)
+                return (f.aero.alpha_max_ld(y_[IV] / a) + f.pullup_extra_aoa
+                        - f.alpha_gamma_hold(y_, p, rho, a, g))
+
+            if off_floor(t, y) < 0.0:
+                name, t, y = f.segment("ascent_accelerate", t, y, cap_left(),
+                                       [("off_floor", off_floor, 1), burn], mode="hold", thrust=True)
+                if name == "burnout":
+                    raise AnalysisError("first-stage trajectory, segment 'ascent_accelerate': "
+                                        "burn-out before the pull-up")
             t_pull = t + delay
             name, t, y = f.segment("ascent_accelerate", t, y, cap_left(),
                                    [("delay", lambda t_, y_: t_ - t_pull, 1), burn],
