@@ -71,3 +71,57 @@ def test_close_baseline(tmp_path, guidance):
     again = load_case(tmp_path / "optimum.toml")
     assert with_overrides(again, {}).upper_stage.propellant_mass_kg == pytest.approx(
         s["upper_stage"]["propellant_mass_kg"], rel=1e-9)
+
+
+def test_free_ascent_variables():
+    config = load_case(CASES / "baseline.toml")
+    dvs = {d["name"]: (d["lower"], d["upper"]) for d in closure_design_variables(config, free_ascent=True)}
+    assert dvs["trajectory.ascent.pullup_delay_s"] == (0.0, 40.0)
+    assert dvs["trajectory.ascent.pullup_extra_aoa_deg"] == (-4.0, 8.0)
+    assert "trajectory.ascent.pullup_delay_s" not in {d["name"] for d in closure_design_variables(config)}
+
+
+def test_free_ascent_gradient_at_the_thesis_ascent_is_usable():
+    """At the start of `tsto close --free-ascent` both ascent parameters are 0, where the
+    model's relative finite-difference step is 1e-12 (it gave d downrange/d extra alpha =
+    -6.4e7 m/deg, d/d delay = -7.6e8 m/s: integrator noise; SLSQP then stopped, "inequality
+    constraints incompatible"). The driver takes that gradient by differences in the scaled
+    variables: measured -1.75 km/deg of extra alpha by +-0.012 deg (-2.10 in the driver's
+    scaling: ref 10 km, 12 deg of range; the mean of the one-sided slopes, -1.6 and -2.0
+    km/deg, at the kink of the table's alpha node), near 0 for the delay (its effect starts
+    quadratically at its bound; what remains, -0.047 measured, is the integrator's restart at
+    the floor's end, ~1 m of downrange over the 0.08 s step)."""
+    import numpy as np
+
+    from tsto_mdo.drivers.optimize import build_optimization_problem
+    config = with_overrides(load_case(CASES / "baseline.toml"),
+                            {"upper_stage.guidance": "optimal", "upper_stage.steering": []})
+    prob = build_optimization_problem(closure_config(config, free_ascent=True))
+    prob.run_model()
+    driver = prob.driver
+    assert driver._near_zero()
+    x = driver.get_design_var_values(driver_scaling=True)
+    driver._gradient_point = np.concatenate([np.atleast_1d(x[n]) for n in driver._designvars])
+    names = list(driver._designvars)
+    jac = driver._compute_totals(of=["first_stage:downrange_at_landing"], wrt=names,
+                                 return_format="array", driver_scaling=True)
+    col = {n: jac[0, k] for k, n in enumerate(names)}
+    assert col["trajectory:ascent_pullup_extra_aoa"] == pytest.approx(-1.75 * 12.0 / 10.0, rel=0.05)
+    assert abs(col["trajectory:ascent_pullup_delay"]) < 0.05 * abs(col["trajectory:ascent_pullup_extra_aoa"])
+    assert col["trajectory:staging_flight_path_angle"] == pytest.approx(-14.96 * 28.0 / 10.0, rel=0.05)
+    assert driver.near_zero_gradients == 1 and driver.one_sided_gradients == 0
+
+
+@pytest.mark.slow
+def test_free_ascent_closes_and_saves_little(tmp_path):
+    """Converged (SLSQP, 31 iterations): PMF 0.900916 against 0.900941 with the thesis ascent
+    (delay 1.3 s, extra alpha -0.45 deg): freeing the ascent saves 0.002 PMF points, within
+    the closure's own scatter (closures at fixed extra alpha -1 / -0.5 / -0.25 / 0 / +0.5 deg:
+    0.900907 / 0.900925 / 0.900919 / 0.900941 / 0.900941)."""
+    config = load_case(CASES / "baseline.toml")
+    fixed = close(config, None, verbose=False, guidance="optimal")
+    free = close(config, tmp_path, verbose=False, guidance="optimal", free_ascent=True)
+    assert fixed.status == free.status == "closed"
+    assert free.optimization.success
+    assert free.propellant_mass_fraction <= fixed.propellant_mass_fraction + 1e-6
+    assert fixed.propellant_mass_fraction - free.propellant_mass_fraction < 1e-4
