@@ -91,6 +91,7 @@ def _make_driver(choice: OptimizerChoice, out_dir: Path, fd_step: float = 1e-3):
         driver = BookkeepingPyOptSparseDriver(optimizer=a.name, print_results=False, output_dir=str(out_dir))
         driver.opt_settings.update(settings)  # the driver itself puts the output file in output_dir
     driver.fallback_step = fd_step  # in scaled design variables ([0, 1] over the bounds by default)
+    driver.relative_fd_step = True  # the model's approx_totals step rel_avg (a variable at 0: see the driver)
     return driver
 
 

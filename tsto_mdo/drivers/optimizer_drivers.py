@@ -26,7 +26,8 @@ thesis ascent, pull-up delay and extra alpha both 0: d downrange/d delay = -7.6e
 d downrange/d extra alpha = -6.4e7 m/deg, against -2.0e3 m/deg by a 0.02 deg step; SLSQP then
 stopped with "inequality constraints incompatible"). At such a point (a variable within
 ``NEAR_ZERO`` of its range from 0) the whole gradient is taken by the differences in the scaled
-design variables instead (central, step ``fallback_step`` of the bounds).
+design variables instead (central, step ``fallback_step`` of the bounds), when the driver is
+told that the model steps relatively (``relative_fd_step``, set by tsto optimize).
 
 OpenMDAO has no public API for writing drivers. The private members used here are listed
 in :data:`OPENMDAO_INTERNALS` and checked by tests/test_optimize_internals.py, and
@@ -81,7 +82,8 @@ class _Bookkeeping:
         self.failures: list[str] = []  # every failed evaluation's message
         self.gradient_evaluations = 0
         self.one_sided_gradients = 0  # gradients taken by _one_sided_totals
-        self.near_zero_gradients = 0  # of them: because a variable sits at 0 (NEAR_ZERO)
+        self.near_zero_gradients = 0  # gradients taken so because a variable sits at 0 (NEAR_ZERO)
+        self.relative_fd_step = False  # the model's finite differences step relatively (rel_avg)
         self.fallback_step = 1e-3  # its step in the driver-scaled design variables
         self.fallback_runs = 0  # model runs of _one_sided_totals
         self._gradient_point = None  # driver-scaled x of the gradient being computed
@@ -111,7 +113,7 @@ class _Bookkeeping:
         x0 = self._gradient_point
         ours = (x0 is not None and return_format in ("array", "dict") and driver_scaling
                 and of is not None and list(wrt) == list(self._designvars))
-        if ours and self._near_zero():  # no usable relative step: differences in the scaled variables
+        if ours and self.relative_fd_step and self._near_zero():  # no usable relative step: differences in the scaled variables
             try:
                 jac = self._one_sided_totals(list(of), x0, retake=False)
                 return jac if return_format == "array" else self._as_dict(jac, list(of))
