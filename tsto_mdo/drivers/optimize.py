@@ -128,6 +128,7 @@ def _make_driver(choice: OptimizerChoice, out_dir: Path, fd_step: float = 1e-3):
         driver = BookkeepingPyOptSparseDriver(optimizer=a.name, print_results=False, output_dir=str(out_dir))
         driver.opt_settings.update(settings)  # the driver itself puts the output file in output_dir
     driver.fallback_step = fd_step  # in scaled design variables ([0, 1] over the bounds by default)
+    driver.relative_fd_step = True  # the model's approx_totals step rel_avg (a variable at 0: see the driver)
     return driver
 
 
@@ -140,6 +141,8 @@ def constraint_specs(config: CaseConfig) -> list[tuple[str, float | None, float 
         # only where no steering can keep it
         del specs["upper_stage.cutoff_flight_path_angle_deg"]
         specs["upper_stage.coast_floor_margin_km"] = (0.0, None, 1.0)
+    if config.trajectory.reentry.max_load_factor > 0 or config.trajectory.reentry.floor_altitude_km > 0:
+        specs["return.reentry_floor_margin_km"] = (0.0, None, 1.0)  # the load-limited dive clears the floor
     for name, attr in LIMITS:
         limit = getattr(config.limits, attr)
         if limit > 0:
