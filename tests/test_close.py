@@ -103,11 +103,11 @@ def test_free_ascent_gradient_at_the_thesis_ascent_is_usable():
     x = driver.get_design_var_values(driver_scaling=True)
     driver._gradient_point = np.concatenate([np.atleast_1d(x[n]) for n in driver._designvars])
     names = list(driver._designvars)
-    jac = driver._compute_totals(of=["first_stage:downrange_at_landing"], wrt=names,
+    jac = driver._compute_totals(of=["return:downrange_at_landing"], wrt=names,
                                  return_format="array", driver_scaling=True)
     col = {n: jac[0, k] for k, n in enumerate(names)}
-    assert col["trajectory:ascent_pullup_extra_aoa"] == pytest.approx(-1.75 * 12.0 / 10.0, rel=0.05)
-    assert abs(col["trajectory:ascent_pullup_delay"]) < 0.05 * abs(col["trajectory:ascent_pullup_extra_aoa"])
+    assert col["trajectory:ascent:pullup_extra_aoa"] == pytest.approx(-1.75 * 12.0 / 10.0, rel=0.05)
+    assert abs(col["trajectory:ascent:pullup_delay"]) < 0.05 * abs(col["trajectory:ascent:pullup_extra_aoa"])
     assert col["trajectory:staging_flight_path_angle"] == pytest.approx(-14.96 * 28.0 / 10.0, rel=0.05)
     assert driver.near_zero_gradients == 1 and driver.one_sided_gradients == 0
 
