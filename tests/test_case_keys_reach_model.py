@@ -18,6 +18,7 @@ import numpy as np
 
 from tsto_mdo.case import CaseConfig, CaseError, load_case, with_overrides
 from tsto_mdo.drivers.run_case import run_case
+from tsto_mdo.names import case_leaves
 
 BASELINE = Path(__file__).resolve().parents[1] / "cases" / "baseline.toml"
 
@@ -85,21 +86,7 @@ PERTURB = {
 }
 
 
-def _leaves(obj, prefix=""):
-    """(key path, value, field metadata, type) of every leaf of a config object."""
-    hints = typing.get_type_hints(type(obj))
-    for f in dataclasses.fields(obj):
-        if f.metadata.get("internal"):
-            continue
-        path = f"{prefix}.{f.name}" if prefix else f.name
-        value = getattr(obj, f.name)
-        if dataclasses.is_dataclass(value):
-            yield from _leaves(value, path)
-        elif isinstance(value, tuple) and value and dataclasses.is_dataclass(value[0]):
-            for i, item in enumerate(value):
-                yield from _leaves(item, f"{path}[{i}]")
-        else:
-            yield path, value, dict(f.metadata), hints[f.name]
+_leaves = case_leaves  # (key path, value, field metadata, type) of every leaf key
 
 
 def _perturbed(path, value, meta, typ):
