@@ -9,7 +9,6 @@ key while the back end is AVL) passes. The only keys spared are listed below, wi
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 import typing
 from pathlib import Path
