@@ -91,16 +91,77 @@ def main(argv=None):
     return 0
 
 
-def mesh_study(geom, mach=0.3):
+SPANWISE = (12, 24, 48)
+CHORDWISE = (8, 12, 16, 24)
+
+
+def mesh_study(geom, mach=0.3, spanwise=SPANWISE, chordwise=CHORDWISE, nose_chordwise=8):
+    """C_L_alpha and k of the bare wing and of the vehicle over the spanwise x chordwise
+    grid, then Richardson extrapolation (numbers in aero/vspaero.py's docstring)."""
     from tsto_mdo.aero.vspaero import VSPAeroBackend
-    print("mesh (wing span x chord / nose chord)  CL_alpha   k(CDiw)  time [s]")
-    for ws, wc, nc in ((12, 12, 8), (24, 12, 8), (48, 12, 8), (24, 6, 8), (24, 24, 8),
-                       (24, 12, 4), (24, 12, 16)):
-        be = VSPAeroBackend(wing_spanwise=ws, wing_chordwise=wc, nose_chordwise=nc)
-        t0 = time.perf_counter()
-        p = be.polar(geom, [mach])
-        print(f"{ws:3d} x {wc:2d} / {nc:2d}  {p.cl_alpha[0]:8.4f}  {p.k_induced[0]:8.5f}  "
-              f"{time.perf_counter() - t0:6.1f}", flush=True)
+    res = {}
+    for bare in (True, False):
+        what = "bare wing" if bare else "vehicle"
+        print(f"{what}: wing span x chord / nose chord   CL_alpha   k(CDiw)  time [s]", flush=True)
+        for ws in spanwise:
+            for wc in chordwise:
+                be = VSPAeroBackend(wing_spanwise=ws, wing_chordwise=wc, nose_chordwise=nose_chordwise,
+                                    fuselage=not bare)
+                t0 = time.perf_counter()
+                p = be.polar(geom, [mach])
+                dt = time.perf_counter() - t0
+                res[(what, ws, wc)] = (float(p.cl_alpha[0]), float(p.k_induced[0]), dt)
+                print(f"  {ws:3d} x {wc:2d} / {nose_chordwise:2d}  {p.cl_alpha[0]:8.4f}  "
+                      f"{p.k_induced[0]:8.5f}  {dt:6.1f}", flush=True)
+    for what in ("bare wing", "vehicle"):
+        for j, name in ((0, "CL_alpha"), (1, "k")):
+            ext = extrapolate({(ws, wc): v[j] for (w, ws, wc), v in res.items() if w == what},
+                              spanwise, chordwise)
+            print(f"{what} {name}: extrapolated {ext['value']:.5f} (spanwise order "
+                  f"{ext['p_span']:.2f}, chordwise order {ext['p_chord']:.2f})", flush=True)
+            for (w, ws, wc), v in sorted(res.items()):
+                if w == what:
+                    print(f"    {ws:3d} x {wc:2d}: {v[j] / ext['value'] - 1:+7.2%}")
+    return res
+
+
+def _richardson(h, f):
+    """f(h) = f0 + C h^p through three (h, f) points, h decreasing (any ratios): (f0, p);
+    p from the bisection of the ratio equation, None when the differences change sign."""
+    (h1, h2, h3), (f1, f2, f3) = h, f
+    d12, d23 = f1 - f2, f2 - f3
+    if d12 * d23 <= 0:
+        return None
+    target = d12 / d23
+
+    def g(p):
+        return (h1**p - h2**p) / (h2**p - h3**p) - target
+
+    lo, hi = 0.05, 8.0
+    if g(lo) * g(hi) > 0:
+        return None
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if g(lo) * g(mid) > 0 else (lo, mid)
+    p = 0.5 * (lo + hi)
+    c = d23 / (h2**p - h3**p)
+    return f3 - c * h3**p, p
+
+
+def extrapolate(vals, spanwise, chordwise):
+    """Richardson extrapolation of vals[(spanwise, chordwise)] on the two finest lines:
+    errors taken as additive, A/n_s^p + B/n_c^q; the chordwise order from the three finest
+    chordwise counts at the finest spanwise count, the spanwise one from the three spanwise
+    counts at the finest chordwise count."""
+    s3, c3 = spanwise[-3:], chordwise[-3:]
+    fs, fc = spanwise[-1], chordwise[-1]
+    rs = _richardson([1.0 / n for n in s3], [vals[(n, fc)] for n in s3])
+    rc = _richardson([1.0 / n for n in c3], [vals[(fs, n)] for n in c3])
+    finest = vals[(fs, fc)]
+    ds = 0.0 if rs is None else rs[0] - finest  # the spanwise limit's correction
+    dc = 0.0 if rc is None else rc[0] - finest
+    return {"value": finest + ds + dc, "p_span": float("nan") if rs is None else rs[1],
+            "p_chord": float("nan") if rc is None else rc[1], "d_span": ds, "d_chord": dc}
 
 
 if __name__ == "__main__":

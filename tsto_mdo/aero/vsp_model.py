@@ -122,12 +122,15 @@ def nose_outline(geom: AeroGeometry, y):
     return np.interp(y, np.maximum.accumulate(r[: i_full + 1]), np.asarray(b.x, float)[: i_full + 1])
 
 
-def build_model(vsp, geom: AeroGeometry, mesh: VSPMesh = VSPMesh()) -> dict:
+def build_model(vsp, geom: AeroGeometry, mesh: VSPMesh = VSPMesh(), fuselage: bool = True) -> dict:
     """Build the VSPAERO vehicle in a cleared OpenVSP model (see the module docstring).
 
-    Returns ``{"wing", "nose": geom ids, "area": projected lattice area, both halves
-    [m^2], "wing_area", "nose_area", "span" [m], "x_root_le": theoretical root LE x [m],
-    "strips": spanwise strips per half, "panels": lattice panels, both halves}``.
+    ``fuselage=False``: the bare reference wing (the same wing lattice, strips and section
+    break included, without the nose plate), as AVL's ``fuselage=False``.
+    Returns ``{"wing", "nose": geom ids (nose None for the bare wing), "area": projected
+    lattice area, both halves [m^2], "wing_area", "nose_area", "span" [m], "x_root_le":
+    theoretical root LE x [m], "strips": spanwise strips per half, "panels": lattice
+    panels, both halves}``.
     """
     validate_geometry(geom)
     pf = geom.planform
@@ -161,6 +164,11 @@ def build_model(vsp, geom: AeroGeometry, mesh: VSPMesh = VSPMesh()) -> dict:
     vsp.ClearVSPModel()
     wing = _add_flat_wing(vsp, "wing", wy, x0 + wx, wc, wtc, np.concatenate([inner, outer]),
                           mesh.wing_chordwise)
+    if not fuselage:
+        vsp.Update()
+        return {"wing": wing, "nose": None, "wing_area": float(pf.area), "nose_area": 0.0,
+                "area": float(pf.area), "span": 2.0 * float(y[-1]), "x_root_le": float(x0),
+                "strips": mesh.wing_spanwise, "panels": 2 * int(mesh.wing_spanwise) * mesh.wing_chordwise}
     # nose plate: one section per wing strip inside the body, so the seam nodes coincide
     yb = np.concatenate([np.linspace(wy[i], wy[i + 1], inner[i] + 1)[:-1] for i in range(k)]
                         + [[r_side]])

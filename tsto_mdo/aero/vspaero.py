@@ -164,7 +164,11 @@ class VSPAeroBackend:
     docstring); ``reference_altitude_m``: standard-atmosphere altitude of its Reynolds
     number (the project's reference condition, as subsonic.py's);
     ``threads``: VSPAERO ``-omp`` processes; ``timeout_s``: solver time limit;
-    ``log_dir``: directory that receives the solver's input, output and log per call.
+    ``log_dir``: directory that receives the solver's input, output and log per call
+    (results do not depend on it; the CLI's ``--solver-log``, via
+    :func:`tsto_mdo.aero.backend.solver_log`);
+    ``fuselage``: False for the bare reference wing without the nose plate (the mesh
+    study's; as AVL's ``fuselage=False``).
     """
     name = "vspaero"
     _cache: OrderedDict[tuple, np.ndarray] = OrderedDict()  # noqa: RUF012 - shared on purpose
@@ -175,7 +179,8 @@ class VSPAeroBackend:
                  wake_iterations: int = 3, wake_nodes: int = 8,
                  friction: str = "project", reference_altitude_m: float = 10_000.0,
                  alphas_deg=DEFAULT_ALPHAS_DEG, threads: int = 1,
-                 timeout_s: float = DEFAULT_TIMEOUT_S, log_dir: str | None = None):
+                 timeout_s: float = DEFAULT_TIMEOUT_S, log_dir: str | None = None,
+                 fuselage: bool = True):
         from .vsp_model import VSPMesh
 
         d = VSPMesh()
@@ -204,13 +209,15 @@ class VSPAeroBackend:
         self.wake_iterations, self.wake_nodes, self.threads = int(wake_iterations), int(wake_nodes), int(threads)
         self.friction, self.reference_altitude_m = friction, float(reference_altitude_m)
         self.alphas_deg, self.timeout_s, self.log_dir = a, float(timeout_s), log_dir
+        self.fuselage = bool(fuselage)
         self.vsp = _import_openvsp()
         self.solver = solver_executable(self.vsp)
 
     # ------------------------------------------------------------------ cache key
     def _key(self, geom: AeroGeometry) -> str:
         return geom.fingerprint("vspaero", self.mesh, self.wake_iterations, self.wake_nodes,
-                                self.alphas_deg, self.friction, self.reference_altitude_m)
+                                self.alphas_deg, self.friction, self.reference_altitude_m,
+                                self.fuselage)
 
     # ------------------------------------------------------------------ one solver call
     def _write_inputs(self, geom: AeroGeometry, workdir: str, reynolds_cref: float,
@@ -227,7 +234,7 @@ class VSPAeroBackend:
             if friction_model:
                 model = build_friction_model(vsp, geom)
             else:
-                model = build_model(vsp, geom, self.mesh)
+                model = build_model(vsp, geom, self.mesh, fuselage=self.fuselage)
             vsp.SetVSP3FileName(os.path.join(workdir, "vehicle.vsp3"))
             g = "VSPAEROComputeGeometry"
             vsp.SetAnalysisInputDefaults(g)
