@@ -2,6 +2,7 @@
 importable, skips cleanly when it is not (CI). The reference is the AVL back end on the
 same vehicle (exposed wing + fuselage plate)."""
 import importlib.util
+import json
 import os
 import subprocess
 import sys
@@ -376,3 +377,91 @@ def test_missing_viewer_does_not_hang(tmp_path):
 def test_missing_helper_package_is_a_clear_error(tmp_path, module):
     line = _check_in_child(tmp_path, block=f"sys.modules[{module!r}] = None")[-1]
     assert line.startswith("UNAVAILABLE") and f"'{module}'" in line and "pip install" in line
+
+
+# ------------------------------------------------------------------ --solver-log
+def _coarse_vspaero_case(tmp_path):
+    case = tmp_path / "vsp_coarse.toml"
+    case.write_text(f'extends = "{CASES / "baseline.toml"}"\n[case]\nname = "vsp_coarse"\n'
+                    '[aero]\nbackend = "vspaero"\nvsp_wing_spanwise = 12\nvsp_wing_chordwise = 6\n'
+                    'vsp_nose_chordwise = 4\nmach_subsonic = [0.3, 0.6]\n')
+    return case
+
+
+def _clear_aero_caches():
+    from tsto_mdo.aero import tables
+    from tsto_mdo.aero.vspaero import VSPAeroBackend
+    tables.clear_cache()
+    VSPAeroBackend.clear_cache()
+
+
+def _solver_files(folder):
+    return sorted(str(p.relative_to(folder)) for p in Path(folder).rglob("*")
+                  if p.name.startswith(("Unnamed", "vehicle.", "vspaero")) or p.suffix in
+                  (".vspaero", ".polar", ".history", ".lod", ".vspgeom", ".vsp3", ".log"))
+
+
+@needs_openvsp
+def test_solver_log_flag_keeps_vspaero_files_under_out_only(tmp_path, monkeypatch, capsys):
+    from tsto_mdo.cli import main as cli_main
+    case = _coarse_vspaero_case(tmp_path)
+    cwd = tmp_path / "cwd"
+    cwd.mkdir()
+    monkeypatch.chdir(cwd)
+    _clear_aero_caches()
+    with_log, without = tmp_path / "with_log", tmp_path / "without"
+    try:
+        assert cli_main(["aero", str(case), "--out", str(with_log), "--solver-log"]) == 0
+        assert f"solver files of aero.backend = 'vspaero' in {with_log / 'vspaero_log'}" in capsys.readouterr().out
+        _clear_aero_caches()  # solve again: a cached polar leaves no log
+        assert cli_main(["aero", str(case), "--out", str(without)]) == 0
+    finally:
+        _clear_aero_caches()
+    runs = sorted((with_log / "vspaero_log").iterdir())
+    assert len(runs) == 1  # one solver call for the table (both Mach numbers)
+    (run,) = runs
+    assert {p.name for p in run.iterdir()} >= {"vspaero.log", "vehicle.vspaero", "vehicle.polar"}
+    assert "Mach = 0.3, 0.6" in (run / "vehicle.vspaero").read_text()
+    assert len((run / "vspaero.log").read_text()) > 10_000  # the solver's whole output
+    # without the flag: no solver file anywhere under OUT, none in the current directory
+    assert _solver_files(without) == []
+    assert not (without / "vspaero_log").exists()
+    assert os.listdir(cwd) == []
+    # the flag changes nothing in the results
+    s1 = json.loads((with_log / "summary.json").read_text())["aero"]
+    s2 = json.loads((without / "summary.json").read_text())["aero"]
+    assert s1 == s2 and s1["max_lift_to_drag_mach_0_3"] > 5.0
+    for name in ("aero_cl.csv", "aero_cd.csv", "aero_mach.csv"):
+        assert (with_log / name).read_bytes() == (without / name).read_bytes(), name
+
+
+def test_solver_log_flag_with_avl_writes_nothing_and_says_so(tmp_path, capsys):
+    from tsto_mdo.cli import main as cli_main
+    assert cli_main(["aero", str(CASES / "baseline.toml"), "--out", str(tmp_path), "--solver-log"]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["tsto aero: --solver-log: aero.backend = 'avl' runs in-process and keeps no "
+                   "solver log; nothing written"]
+    assert not (tmp_path / "vspaero_log").exists() and _solver_files(tmp_path) == []
+    assert (tmp_path / "summary.json").is_file()
+
+
+def test_solver_log_reaches_the_backend_through_get_backend(tmp_path, monkeypatch):
+    """The one construction path: get_backend gives the VSPAERO back end the directory of
+    the enclosing solver_log, nothing outside it (no OpenVSP needed: constructor stubbed)."""
+    import tsto_mdo.aero.backend as backend
+    import tsto_mdo.aero.vspaero as va
+    seen = []
+
+    class Stub:
+        def __init__(self, **options):
+            seen.append(options.get("log_dir"))
+
+    monkeypatch.setattr(va, "VSPAeroBackend", Stub)
+    monkeypatch.setattr(backend, "_INSTANCES", {})
+    backend.get_backend("vspaero", wing_spanwise=12)
+    with backend.solver_log(tmp_path / "log"):
+        backend.get_backend("vspaero", wing_spanwise=12)
+        backend.get_backend("avl")  # AVL takes no log_dir
+    backend.get_backend("vspaero", wing_spanwise=12)  # the earlier instance again
+    assert seen == [None, str(tmp_path / "log")]
+    assert not (tmp_path / "log").exists()  # the directory is made only by a solver call

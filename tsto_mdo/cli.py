@@ -6,10 +6,17 @@ on stderr; 1 analysis failure (summary.json still written, with an ``error`` key
 130 interrupted (Ctrl-C); 3 internal error, a bug (the traceback is saved to a file and
 its path printed; ``TSTO_TRACEBACK=1`` prints it). Every command that writes an output folder holds its lock
 (:mod:`tsto_mdo.outdir`) from before the first file is written to the end.
+
+``--solver-log`` (``run``, ``aero``, ``optimize``, ``close``): keep the external aero
+solver's files of every call -- VSPAERO's set-up file, polar, history and its whole output
+-- under ``OUT/vspaero_log/`` (one folder per solver call). Without it nothing is kept.
+With ``aero.backend = "avl"`` it is accepted, writes nothing and says so in one line on
+stderr (AVL runs in-process through optvl and has no solver files).
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import sys
 from pathlib import Path
@@ -42,11 +49,33 @@ def _check_backends(config) -> None:
             raise CaseError(f"{config.source}: aero.backend = 'vspaero': {INSTALL_HINT}")
 
 
+SOLVER_LOG_FOLDER = "vspaero_log"
+
+
+@contextlib.contextmanager
+def _solver_log(args, config, out: Path):
+    """``--solver-log``: the external solver's files under ``out/vspaero_log/`` for the
+    block (see the module docstring); nothing without the flag."""
+    if not getattr(args, "solver_log", False):
+        yield
+        return
+    from .aero.backend import KEEPS_SOLVER_LOG, solver_log
+    if config.aero.backend not in KEEPS_SOLVER_LOG:
+        print(f"tsto {args.command}: --solver-log: aero.backend = {config.aero.backend!r} runs "
+              "in-process and keeps no solver log; nothing written", file=sys.stderr)
+        yield
+        return
+    with solver_log(out / SOLVER_LOG_FOLDER):
+        yield
+    print(f"solver files of aero.backend = {config.aero.backend!r} in {out / SOLVER_LOG_FOLDER}")
+
+
 def _single_case(driver_name: str):
     """A subcommand running one driver of tsto_mdo.drivers.run_case on one case."""
     def command(args) -> int:
         config = _load(args)
-        with output_lock(_out_dir(args, config), _command_line(args)) as out:
+        with output_lock(_out_dir(args, config), _command_line(args)) as out, \
+                _solver_log(args, config, out):
             from .drivers import run_case as drivers
             result = getattr(drivers, driver_name)(config, out)
         print(result.report)
@@ -74,7 +103,8 @@ def _cmd_n2(args) -> int:
 
 def _cmd_optimize(args) -> int:
     config = _load(args)
-    with output_lock(_out_dir(args, config), _command_line(args)) as out:
+    with output_lock(_out_dir(args, config), _command_line(args)) as out, \
+            _solver_log(args, config, out):
         from openmdao.api import AnalysisError
 
         from .drivers.optimize import optimize
@@ -104,7 +134,8 @@ def _optimize_failed(config, out: Path, exc: Exception) -> int:
 
 def _cmd_close(args) -> int:
     config = _load(args)
-    with output_lock(_out_dir(args, config), _command_line(args)) as out:
+    with output_lock(_out_dir(args, config), _command_line(args)) as out, \
+            _solver_log(args, config, out):
         from openmdao.api import AnalysisError
 
         from .drivers.close import close
@@ -170,19 +201,24 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="tsto", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
 
-    def add(name, func, help_text):
+    def add(name, func, help_text, solver_log=False):
         p = sub.add_parser(name, help=help_text)
         p.add_argument("case", help="case file (TOML)")
         p.add_argument("--out", help="output folder (default out/<case name>/)")
+        if solver_log:  # the commands that build aero tables
+            p.add_argument("--solver-log", action="store_true",
+                           help=f"keep the aero solver's files (VSPAERO input, output, log) in "
+                                f"OUT/{SOLVER_LOG_FOLDER}/; AVL has none")
         p.set_defaults(func=func)
         return p
 
-    add("run", _cmd_run, "run the whole mission and write summary.json and plots")
+    add("run", _cmd_run, "run the whole mission and write summary.json and plots", solver_log=True)
     add("vehicle", _cmd_vehicle, "run the vehicle model alone (quick sizing)")
-    add("aero", _cmd_aero, "build the aerodynamic tables, write CSV, plots and summary")
+    add("aero", _cmd_aero, "build the aerodynamic tables, write CSV, plots and summary", solver_log=True)
     add("n2", _cmd_n2, "write OpenMDAO's N2 diagram of the model")
-    add("optimize", _cmd_optimize, "optimise the case's [optimize] design variables")
-    cl = add("close", _cmd_close, "close the design: least upper-stage PMF, back on the runway, in orbit")
+    add("optimize", _cmd_optimize, "optimise the case's [optimize] design variables", solver_log=True)
+    cl = add("close", _cmd_close, "close the design: least upper-stage PMF, back on the runway, in orbit",
+             solver_log=True)
     cl.add_argument("--free-ascent", action="store_true",
                     help="also free the first-stage ascent law (pull-up delay and extra alpha)")
     cl.add_argument("--guidance", choices=("steps", "optimal", "dymos"),
