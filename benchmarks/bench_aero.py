@@ -57,7 +57,7 @@ def main(argv=None):
         out = []
         for _ in range(args.repeats):
             if clear_avl:
-                AVLBackend.clear_cache()
+                AVLBackend._cache.clear()  # the class-level polar cache
             if clear_table:
                 tables.clear_cache()
             t = time.perf_counter()
