@@ -6,8 +6,9 @@ per-Mach  : ten calls of one Mach each (the old back end's pattern)
 check     : C_L_alpha and k of VSPAERO against AVL on the same vehicle (exposed wing +
             body plate, AVL's default) and AVL's bare reference wing
 
-mesh      : (--mesh-study) C_L_alpha and k of the baseline vehicle at M 0.3 against
-            refinement of each mesh count (run once; numbers in aero/vspaero.py)
+mesh      : (--mesh-study) C_L_alpha and k of the bare baseline wing and the vehicle at
+            M 0.3 over 12-96 strips x 8-24 chordwise panels (and 48 x 32), against their
+            Richardson-extrapolated values (about 15 min; numbers in aero/vspaero.py)
 
 Run: python benchmarks/bench_vspaero.py [--skip-timing] [--skip-check] [--mesh-study]
 """
@@ -91,77 +92,59 @@ def main(argv=None):
     return 0
 
 
-SPANWISE = (12, 24, 48)
+SPANWISE = (12, 24, 48, 64, 96)
 CHORDWISE = (8, 12, 16, 24)
+CHORD_CHECK = (48, 32)  # the chordwise correction: this mesh against (48, 24)
 
 
 def mesh_study(geom, mach=0.3, spanwise=SPANWISE, chordwise=CHORDWISE, nose_chordwise=8):
     """C_L_alpha and k of the bare wing and of the vehicle over the spanwise x chordwise
-    grid, then Richardson extrapolation (numbers in aero/vspaero.py's docstring)."""
+    grid (and CHORD_CHECK), each against the extrapolated value (see extrapolate; the
+    numbers are in aero/vspaero.py's docstring)."""
     from tsto_mdo.aero.vspaero import VSPAeroBackend
     res = {}
+    meshes = [(ws, wc) for ws in spanwise for wc in chordwise] + [CHORD_CHECK]
     for bare in (True, False):
         what = "bare wing" if bare else "vehicle"
         print(f"{what}: wing span x chord / nose chord   CL_alpha   k(CDiw)  time [s]", flush=True)
-        for ws in spanwise:
-            for wc in chordwise:
-                be = VSPAeroBackend(wing_spanwise=ws, wing_chordwise=wc, nose_chordwise=nose_chordwise,
-                                    fuselage=not bare)
-                t0 = time.perf_counter()
-                p = be.polar(geom, [mach])
-                dt = time.perf_counter() - t0
-                res[(what, ws, wc)] = (float(p.cl_alpha[0]), float(p.k_induced[0]), dt)
-                print(f"  {ws:3d} x {wc:2d} / {nose_chordwise:2d}  {p.cl_alpha[0]:8.4f}  "
-                      f"{p.k_induced[0]:8.5f}  {dt:6.1f}", flush=True)
+        for ws, wc in meshes:
+            be = VSPAeroBackend(wing_spanwise=ws, wing_chordwise=wc, nose_chordwise=nose_chordwise,
+                                fuselage=not bare)
+            t0 = time.perf_counter()
+            p = be.polar(geom, [mach])
+            dt = time.perf_counter() - t0
+            res[(what, ws, wc)] = (float(p.cl_alpha[0]), float(p.k_induced[0]), dt)
+            print(f"  {ws:3d} x {wc:2d} / {nose_chordwise:2d}  {p.cl_alpha[0]:8.4f}  "
+                  f"{p.k_induced[0]:8.5f}  {dt:6.1f}", flush=True)
     for what in ("bare wing", "vehicle"):
+        ext = []
         for j, name in ((0, "CL_alpha"), (1, "k")):
-            ext = extrapolate({(ws, wc): v[j] for (w, ws, wc), v in res.items() if w == what},
-                              spanwise, chordwise)
-            print(f"{what} {name}: extrapolated {ext['value']:.5f} (spanwise order "
-                  f"{ext['p_span']:.2f}, chordwise order {ext['p_chord']:.2f})", flush=True)
-            for (w, ws, wc), v in sorted(res.items()):
-                if w == what:
-                    print(f"    {ws:3d} x {wc:2d}: {v[j] / ext['value'] - 1:+7.2%}")
+            e = extrapolate({(ws, wc): v[j] for (w, ws, wc), v in res.items() if w == what})
+            ext.append(e["value"])
+            print(f"{what} {name}: extrapolated {e['value']:.5f} (spanwise order {e['p_span']:.2f}, "
+                  f"chordwise correction {e['d_chord']:+.5f})", flush=True)
+        for (w, ws, wc), v in sorted(res.items()):
+            if w == what:
+                ok = all(abs(v[j] / ext[j] - 1) <= 0.01 for j in (0, 1))
+                print(f"    {ws:3d} x {wc:2d}: CL_alpha {v[0] / ext[0] - 1:+7.2%}  k {v[1] / ext[1] - 1:+7.2%}"
+                      f"{'  within 1 %' if ok else ''}")
     return res
 
 
-def _richardson(h, f):
-    """f(h) = f0 + C h^p through three (h, f) points, h decreasing (any ratios): (f0, p);
-    p from the bisection of the ratio equation, None when the differences change sign."""
-    (h1, h2, h3), (f1, f2, f3) = h, f
+def extrapolate(vals, spans=(24, 48, 96), chord=24, chord_check=CHORD_CHECK):
+    """Extrapolated value of vals[(spanwise, chordwise)]: Richardson on the strip counts
+    ``spans`` (ratio 2) at ``chord`` panels, plus the chordwise correction
+    vals[chord_check] - vals[(chord_check[0], chord)] (the chordwise lines are not monotonic
+    up to 24 panels and flat beyond). Errors taken as additive."""
+    f1, f2, f3 = (vals[(n, chord)] for n in spans)
     d12, d23 = f1 - f2, f2 - f3
-    if d12 * d23 <= 0:
-        return None
-    target = d12 / d23
-
-    def g(p):
-        return (h1**p - h2**p) / (h2**p - h3**p) - target
-
-    lo, hi = 0.05, 8.0
-    if g(lo) * g(hi) > 0:
-        return None
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if g(lo) * g(mid) > 0 else (lo, mid)
-    p = 0.5 * (lo + hi)
-    c = d23 / (h2**p - h3**p)
-    return f3 - c * h3**p, p
-
-
-def extrapolate(vals, spanwise, chordwise):
-    """Richardson extrapolation of vals[(spanwise, chordwise)] on the two finest lines:
-    errors taken as additive, A/n_s^p + B/n_c^q; the chordwise order from the three finest
-    chordwise counts at the finest spanwise count, the spanwise one from the three spanwise
-    counts at the finest chordwise count."""
-    s3, c3 = spanwise[-3:], chordwise[-3:]
-    fs, fc = spanwise[-1], chordwise[-1]
-    rs = _richardson([1.0 / n for n in s3], [vals[(n, fc)] for n in s3])
-    rc = _richardson([1.0 / n for n in c3], [vals[(fs, n)] for n in c3])
-    finest = vals[(fs, fc)]
-    ds = 0.0 if rs is None else rs[0] - finest  # the spanwise limit's correction
-    dc = 0.0 if rc is None else rc[0] - finest
-    return {"value": finest + ds + dc, "p_span": float("nan") if rs is None else rs[1],
-            "p_chord": float("nan") if rc is None else rc[1], "d_span": ds, "d_chord": dc}
+    r = spans[1] / spans[0]
+    if d12 * d23 <= 0 or spans[2] / spans[1] != r:
+        raise ValueError(f"Richardson needs monotonic values at a constant ratio, got {f1}, {f2}, {f3}")
+    p = np.log(d12 / d23) / np.log(r)
+    span_limit = f3 - d23 / (r**p - 1.0)
+    d_chord = vals[chord_check] - vals[(chord_check[0], chord)]
+    return {"value": span_limit + d_chord, "p_span": float(p), "d_chord": float(d_chord)}
 
 
 if __name__ == "__main__":

@@ -185,18 +185,36 @@ def test_cranked_alternative_wing_against_avl():
     assert v.k_induced[0] == pytest.approx(a.k_induced[0], rel=0.06)  # measured +4.6 %
 
 
+def test_case_default_mesh_is_the_back_ends():
+    from tsto_mdo.aero.vsp_model import VSPMesh
+    a = load_case(CASES / "baseline.toml").aero
+    assert (a.vsp_wing_spanwise, a.vsp_wing_chordwise, a.vsp_nose_chordwise) == (64, 24, 8)
+    m = VSPMesh()
+    assert (m.wing_spanwise, m.wing_chordwise, m.nose_chordwise) == (64, 24, 8)
+
+
 @pytest.mark.slow
 @needs_openvsp
 def test_default_mesh_is_converged(baseline, fresh_cache):
-    """The study of aero/vspaero.py: the default against each count refined."""
+    """The study of aero/vspaero.py: the default (64 x 24 / 8) within 1 % of the finest
+    spanwise mesh (96 strips; M 0.1 and 0.3, bare wing and vehicle) and of 32 chordwise
+    panels (vehicle, M 0.3) on C_L_alpha and k; 48 x 24, within 1 % at M 0.3, is not at
+    M 0.1 (k 5.5 % low, measured), nor was the former default 24 x 12 (6 %)."""
     from tsto_mdo.aero.vspaero import VSPAeroBackend
+    mach = [0.1, 0.3]
+    for fuselage in (True, False):
+        default = VSPAeroBackend(fuselage=fuselage).polar(baseline, mach)
+        assert (default.info["mesh"].wing_spanwise, default.info["mesh"].wing_chordwise) == (64, 24)
+        fine = VSPAeroBackend(fuselage=fuselage, wing_spanwise=96).polar(baseline, mach)
+        assert np.allclose(default.cl_alpha, fine.cl_alpha, rtol=0.01, atol=0), fuselage
+        assert np.allclose(default.k_induced, fine.k_induced, rtol=0.01, atol=0), fuselage
+        for coarser in ({"wing_spanwise": 48}, {"wing_spanwise": 24, "wing_chordwise": 12}):
+            c = VSPAeroBackend(fuselage=fuselage, **coarser).polar(baseline, [0.1])
+            assert c.k_induced[0] < 0.96 * fine.k_induced[0], (fuselage, coarser)
     default = VSPAeroBackend().polar(baseline, [0.3])
-    # (refined option, k tolerance): 24 chordwise panels move k by 1.1 % (measured)
-    for fine, k_tol in (({"wing_spanwise": 36}, 0.01), ({"wing_chordwise": 24}, 0.015),
-                        ({"nose_chordwise": 16}, 0.01)):
-        f = VSPAeroBackend(**fine).polar(baseline, [0.3])
-        assert default.cl_alpha[0] == pytest.approx(f.cl_alpha[0], rel=0.01), fine
-        assert default.k_induced[0] == pytest.approx(f.k_induced[0], rel=k_tol), fine
+    chord = VSPAeroBackend(wing_chordwise=32).polar(baseline, [0.3])
+    assert default.cl_alpha[0] == pytest.approx(chord.cl_alpha[0], rel=0.01)
+    assert default.k_induced[0] == pytest.approx(chord.k_induced[0], rel=0.01)
 
 
 # ------------------------------------------------------------------ one call, isolation

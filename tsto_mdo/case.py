@@ -338,8 +338,8 @@ class Aero:
     # VSPAERO lattice (backend = "vspaero"): panels per half-wing spanwise / chordwise and on
     # the nose plate, wake-relaxation iterations (VSPAERO runs at least 3); defaults from its
     # mesh study (tsto_mdo.aero.vsp_model.VSPMesh, tsto_mdo.aero.vspaero)
-    vsp_wing_spanwise: int = spec(24, lo=6, hi=100)
-    vsp_wing_chordwise: int = spec(12, lo=4, hi=50)
+    vsp_wing_spanwise: int = spec(64, lo=6, hi=100)
+    vsp_wing_chordwise: int = spec(24, lo=4, hi=50)
     vsp_nose_chordwise: int = spec(8, lo=2, hi=50)
     vsp_wake_iterations: int = spec(3, lo=3, hi=50)
     # Subsonic friction drag C_D,f: "buildup" = the skin-friction component build-up (any back

@@ -59,8 +59,8 @@ class VSPMesh:
     2 n + 1 points round the section). Defaults: the convergence study in
     :mod:`tsto_mdo.aero.vspaero`.
     """
-    wing_spanwise: int = 24
-    wing_chordwise: int = 12
+    wing_spanwise: int = 64
+    wing_chordwise: int = 24
     nose_chordwise: int = 8
 
     def __post_init__(self):

@@ -31,22 +31,64 @@ VSPAERO applies its own (Karman-Tsien) compressibility correction. The surface
 ``CDi`` is not used: it rises with the spanwise mesh (bare wing 6 / 12 / 24 / 48 strips:
 k 0.094 / 0.097 / 0.101 / 0.105).
 
-Mesh convergence, baseline vehicle, M 0.3, alpha 2 and 4 deg (wing strips per half x
-wing chordwise / nose-plate chordwise: C_L_alpha [1/rad], k; time of one Mach on a
-shared 2-core machine):
-    12 x 12 / 8: 3.2457, 0.11315, 1.8 s      24 x 12 / 8: 3.2214, 0.11315, 4.2 s (default)
-    36 x 12 / 8: 3.2415, 0.11347, 6.5 s      48 x 12 / 8: 3.2353, 0.11941, 10.5 s
-    24 x  6 / 8: 3.3309, 0.10975, 1.5 s      24 x 24 / 8: 3.2382, 0.11188, 8.7 s
-    24 x 12 / 4: 3.2200, 0.11314, 4.7 s      24 x 12 /16: 3.2220, 0.11315, 4.7 s
-    48 x 24 / 8: 3.2035, 0.11989, 20 s
-C_L_alpha of every mesh from 12 x 12 up lies within 0.8 % of the default's (no monotonic
-trend to extrapolate). k: the default is within 0.3 % of 12 and 36 strips and 1.1 % of
-24 chordwise panels; at 48 strips it jumps by 5.5 % while C_L_alpha and the span loading
-barely change: the 48-strip loading carries a spanwise ripple (a Glauert sine-series fit
-of VSPAERO's own strip loading gives k 0.1010 / 0.1015 / 0.1027 / 0.1050 with 4 / 6 / 8 /
-12 modes at 48 strips, but 0.1009-0.1011 for all of them at 24 strips). Wake: VSPAERO
-runs at least 3 relaxation iterations (C_L changes 0.05 % from the 3rd to the 5th); a
-10-span, 32-node wake changes nothing in the 4th digit.
+Mesh convergence (``benchmarks/bench_vspaero.py --mesh-study``; baseline, M 0.3, 4 deg,
+nose plate 8 chordwise, wake 8 nodes and 3 iterations): C_L_alpha [1/rad] and k of the bare
+wing (``fuselage=False``) and of the vehicle, wing strips per half x chordwise panels, with
+the error against the extrapolated value:
+    bare wing, C_L_alpha (extrapolated 3.1523):
+      strips, chordwise:             8               12               16               24
+          12                3.2483 +3.04%    3.2068 +1.73%    3.2088 +1.79%    3.2188 +2.11%
+          24                3.1976 +1.44%    3.1834 +0.99%    3.1855 +1.05%    3.1788 +0.84%
+          48                3.1970 +1.42%    3.1953 +1.36%    3.1735 +0.67%    3.1637 +0.36%
+          64                3.2045 +1.66%    3.1961 +1.39%    3.1891 +1.17%    3.1594 +0.22%
+          96                3.1894 +1.18%    3.1941 +1.32%    3.1784 +0.83%    3.1570 +0.15%
+    bare wing, k (extrapolated 0.12085):
+      strips, chordwise:             8               12               16               24
+          12               0.11284 -6.63%   0.11301 -6.49%   0.11301 -6.49%   0.11302 -6.48%
+          24               0.11295 -6.54%   0.11305 -6.46%   0.11239 -7.00%   0.11271 -6.73%
+          48               0.11929 -1.29%   0.11934 -1.25%   0.12012 -0.60%   0.11989 -0.79%
+          64               0.12028 -0.47%   0.12061 -0.20%   0.12053 -0.27%   0.12109 +0.20%
+          96               0.12106 +0.18%   0.12058 -0.23%   0.12073 -0.10%   0.12084 -0.01%
+    vehicle, C_L_alpha (extrapolated 3.1933):
+      strips, chordwise:             8               12               16               24
+          12                3.2936 +3.14%    3.2493 +1.75%    3.2681 +2.34%    3.2615 +2.14%
+          24                3.2637 +2.21%    3.2247 +0.98%    3.2258 +1.02%    3.2275 +1.07%
+          48                3.2374 +1.38%    3.2353 +1.31%    3.2242 +0.97%    3.2035 +0.32%
+          64                3.2467 +1.67%    3.2356 +1.33%    3.2281 +1.09%    3.2067 +0.42%
+          96                3.2296 +1.14%    3.2356 +1.33%    3.2184 +0.79%    3.1958 +0.08%
+    vehicle, k (extrapolated 0.12081):
+      strips, chordwise:             8               12               16               24
+          12               0.11294 -6.51%   0.11311 -6.37%   0.11194 -7.34%   0.11313 -6.36%
+          24               0.11137 -7.81%   0.11312 -6.36%   0.11245 -6.92%   0.11217 -7.15%
+          48               0.11936 -1.20%   0.11941 -1.16%   0.11934 -1.21%   0.11989 -0.75%
+          64               0.12017 -0.53%   0.12067 -0.11%   0.12060 -0.17%   0.12056 -0.21%
+          96               0.12102 +0.17%   0.12054 -0.22%   0.12065 -0.13%   0.12085 +0.04%
+Extrapolation. Richardson on 12 / 24 / 48 strips does not apply: k is flat from 12 to 24
+strips (0.1114-0.1131 on every line) and jumps 6 % at 48, and the vehicle's C_L_alpha gives
+an order of 0.5. The series is carried to 96 strips (64 as a check): k settles from 48 strips
+on (0.1193-0.1211 on every chordwise line), so the 12-40-strip values are the unconverged
+ones (bare wing, 12 chordwise: k 0.1108 / 0.1113 / 0.1131 / 0.1141 / 0.1145 / 0.1125 / 0.1193
+/ 0.1206 / 0.1206 at 16 / 20 / 24 / 32 / 36 / 40 / 48 / 64 / 96 strips; the "ripple at 48
+strips" read earlier was the start of the converged plateau). Spanwise: Richardson on 24 /
+48 / 96 strips at 24 chordwise (orders: C_L_alpha 1.2 bare, 1.6 vehicle; k 2.9, 3.0).
+Chordwise: C_L_alpha falls by about 1 % from 8-16 to 24 panels and is flat beyond (48
+strips, 24 -> 32 panels: C_L_alpha +0.02 % bare, +0.04 % vehicle; k -0.1 %, -0.15 %), the
+lines 8 / 12 / 16 / 24 are not monotonic, so the chordwise correction is the 48-strip 32-minus-
+24 difference. Extrapolated: bare wing C_L_alpha 3.1523, k 0.12085; vehicle 3.1933, 0.12081.
+Within 1 % of both on both geometries: 48 x 24, 48 x 32, 64 x 24, 96 x 16, 96 x 24 (the bare
+wing alone also 48 x 16). The cheapest, 48 x 24 (bare wing C_L_alpha +0.36 %, k -0.79 %;
+vehicle +0.32 %, -0.75 %), is not the default: below M 0.3 it drops back to the unconverged
+k (vehicle, M 0.1 / 0.15 / 0.2: k 0.1133 / 0.1134 / 0.1138 [wake 16 nodes at 0.2], against
+0.1199 at 0.3; whatever the order of the Mach numbers in the call), where 64 and 96 strips
+stay on the plateau (M 0.1: k 0.11977 / 0.11994, C_L_alpha 3.1565 / 3.1449; M 0.2: 0.12004
+/ 0.12023). The default is the next cheapest, 64 x 24 / 8: M 0.3, bare wing C_L_alpha
++0.22 %, k +0.20 %; vehicle +0.42 %, -0.21 % of the extrapolated values; M 0.1, vehicle,
++0.37 % and -0.14 % of 96 strips. One Mach of the vehicle on the idle 2-core machine: 1.3 s
+at 24 x 12, 7.9 s at 48 x 24; 64 x 24 took 17 s on the machine at load 3-5. Nose plate at 48 x 24: 4 / 16 chordwise panels change C_L_alpha
+by -0.04 % / +0.03 % and k by -0.01 % / +0.01 %. Wake: VSPAERO runs at least 3 relaxation
+iterations (48 x 24: 5 iterations change C_L_alpha -0.05 %, k +0.12 %); a 16-node wake in
+place of 8 changes C_L_alpha -0.09 % / -0.16 % and k +0.17 % / +0.36 % (48 x 24 vehicle /
+bare), -0.07 % and +0.13 % at 64 x 12; 32 nodes at 48 x 12: -0.42 %, +0.71 %.
 
 Against AVL on the same vehicle (default mesh, one angle, M 0.3): C_L_alpha 3.2247 vs
 3.2230; k 0.1131 vs 0.1008 (span efficiency 0.88 vs 0.99); M 0.1-0.9 for the baseline and
