@@ -166,12 +166,12 @@ def test_lift_slope_and_induced_drag_against_avl(baseline):
     assert two.cl_alpha[0] == pytest.approx(v.cl_alpha[0], rel=2e-3)
     assert two.k_induced[0] == pytest.approx(v.k_induced[0], rel=5e-3)
     assert v.cl_alpha[1] > v.cl_alpha[0] * 1.05  # compressibility raises the slope
-    # k from VSPAERO's wake (Trefftz) drag: a span efficiency below 1 (the surface CDi
-    # gave impossible e > 1 on coarse meshes); measured 12 % above AVL's k (e 0.88 vs
-    # 0.99), the difference the README reports
+    # k from VSPAERO's wake drag CDiw: a span efficiency below 1 (the surface CDi gave
+    # impossible e > 1 on coarse meshes); on the converged default mesh measured 19.6 % /
+    # 23.1 % above AVL's k at M 0.3 / 0.6 (e 0.83 vs 0.99), the difference the README reports
     e = 1.0 / (np.pi * baseline.planform.aspect_ratio * v.k_induced)
     assert np.all((e > 0.8) & (e < 1.0))
-    assert np.allclose(v.k_induced, a.k_induced, rtol=0.15)
+    assert v.k_induced / a.k_induced == pytest.approx([1.196, 1.231], rel=0.02)
 
 
 @needs_openvsp
@@ -181,8 +181,8 @@ def test_cranked_alternative_wing_against_avl():
     v = get_backend("vspaero").polar(g, [0.3])
     a = AVLBackend().polar(g, [0.3])
     assert v.info["lattice_area"] > g.planform.area  # wing + nose plate, checked in polar()
-    assert v.cl_alpha[0] == pytest.approx(a.cl_alpha[0], rel=0.03)  # measured +0.01 %
-    assert v.k_induced[0] == pytest.approx(a.k_induced[0], rel=0.06)  # measured +4.6 %
+    assert v.cl_alpha[0] == pytest.approx(a.cl_alpha[0], rel=0.03)  # measured +1.6 %
+    assert v.k_induced[0] / a.k_induced[0] == pytest.approx(1.079, rel=0.02)  # measured +7.9 %
 
 
 def test_case_default_mesh_is_the_back_ends():

@@ -90,11 +90,13 @@ iterations (48 x 24: 5 iterations change C_L_alpha -0.05 %, k +0.12 %); a 16-nod
 place of 8 changes C_L_alpha -0.09 % / -0.16 % and k +0.17 % / +0.36 % (48 x 24 vehicle /
 bare), -0.07 % and +0.13 % at 64 x 12; 32 nodes at 48 x 12: -0.42 %, +0.71 %.
 
-Against AVL on the same vehicle (default mesh, one angle, M 0.3): C_L_alpha 3.2247 vs
-3.2230; k 0.1131 vs 0.1008 (span efficiency 0.88 vs 0.99); M 0.1-0.9 for the baseline and
-the alternative wing in README.md (C_L_alpha within 1.1 %, k +4 to +37 %). The difference is in VSPAERO's ``CDiw``, not
-in its lattice solution: the Trefftz-plane drag of VSPAERO's own span loading (sine-series
-fit above) is 0.1010, AVL's value. ``CDiw`` is VSPAERO's "modified trailing edge induced
+Against AVL on the same vehicle (default mesh, one angle, M 0.3): C_L_alpha 3.2064 vs
+3.2230 (-0.5 %); k 0.1206 vs 0.1008 (+19.6 %, span efficiency 0.83 vs 0.99); M 0.1-0.9 for
+the baseline and the alternative wing in README.md (C_L_alpha within 2 %, k +8 to +48 %). The
+difference is in VSPAERO's ``CDiw``, not in its lift: at 24 strips (k 0.1131) a Glauert
+sine-series fit of VSPAERO's own strip loading gave a Trefftz-plane k of 0.1009-0.1011 with 4
+to 12 modes, AVL's value (at 48 strips 0.1010 / 0.1015 / 0.1027 / 0.1050 with 4 / 6 / 8 / 12
+modes; not repeated at 64). ``CDiw`` is VSPAERO's "modified trailing edge induced
 drag calculation" (Kutta-Joukowski on the bound vortices with the wake-induced velocity at
 the trailing edge), not a far-field Trefftz-plane integral. On an unswept rectangular AR-8 wing ``CDiw`` gives
 e = 0.990 (the textbook value); the excess is specific to this swept, low-aspect-ratio
