@@ -67,12 +67,17 @@ def test_model_is_avls_vehicle_and_keeps_every_sections_thickness(baseline):
     from tsto_mdo.aero.vsp_model import VSPMesh, build_model
     from tsto_mdo.aero.vspaero import _API_LOCK
     with _API_LOCK:
-        m = build_model(vsp, baseline, VSPMesh())
+        # 24 strips: 5 inside the body, the nose outline through the stations of AVLMesh(body_sections=5)
+        m = build_model(vsp, baseline, VSPMesh(wing_spanwise=24, wing_chordwise=12))
         surf = vsp.GetXSecSurf(m["wing"], 0)
         tc = [vsp.GetParmVal(vsp.GetXSecParm(vsp.GetXSec(surf, k), "ThickChord"))
               for k in range(vsp.GetNumXSec(surf))]
         span = vsp.GetParmVal(m["wing"], "TotalSpan", "WingGeom")
+        bare = build_model(vsp, baseline, VSPMesh(), fuselage=False)  # the mesh study's bare wing
+        n_geoms = len(vsp.FindGeoms())
         vsp.ClearVSPModel()
+    assert bare["nose"] is None and n_geoms == 1
+    assert bare["area"] == pytest.approx(40.68975, rel=1e-9) and bare["span"] == pytest.approx(11.35)
     assert np.allclose(tc, 0.08, atol=1e-9)  # the case's t/c, the tip section included
     assert span == pytest.approx(11.35, rel=1e-9)
     assert m["wing_area"] == pytest.approx(40.68975, rel=1e-9)
