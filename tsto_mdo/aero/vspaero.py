@@ -83,8 +83,9 @@ k (vehicle, M 0.1 / 0.15 / 0.2: k 0.1133 / 0.1134 / 0.1138 [wake 16 nodes at 0.2
 stay on the plateau (M 0.1: k 0.11977 / 0.11994, C_L_alpha 3.1565 / 3.1449; M 0.2: 0.12004
 / 0.12023). The default is the next cheapest, 64 x 24 / 8: M 0.3, bare wing C_L_alpha
 +0.22 %, k +0.20 %; vehicle +0.42 %, -0.21 % of the extrapolated values; M 0.1, vehicle,
-+0.37 % and -0.14 % of 96 strips. One Mach of the vehicle on the idle 2-core machine: 1.3 s
-at 24 x 12, 7.9 s at 48 x 24; 64 x 24 took 17 s on the machine at load 3-5. Nose plate at 48 x 24: 4 / 16 chordwise panels change C_L_alpha
++0.37 % and -0.14 % of 96 strips. The baseline's 10-Mach polar (one call) costs 12.3 / 78.5 /
+130 s of solver CPU time at 24 x 12 / 48 x 24 / 64 x 24 (single-threaded: the idle-machine
+wall time); no mesh within 1 % meets the 15 s goal. Nose plate at 48 x 24: 4 / 16 chordwise panels change C_L_alpha
 by -0.04 % / +0.03 % and k by -0.01 % / +0.01 %. Wake: VSPAERO runs at least 3 relaxation
 iterations (48 x 24: 5 iterations change C_L_alpha -0.05 %, k +0.12 %); a 16-node wake in
 place of 8 changes C_L_alpha -0.09 % / -0.16 % and k +0.17 % / +0.36 % (48 x 24 vehicle /
