@@ -70,3 +70,16 @@ def test_driver_module_runs_as_a_script(tmp_path):
                            "--out", str(tmp_path)], capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert json.loads((tmp_path / "summary.json").read_text())["case"] == "baseline"
+
+
+def test_driver_script_forwards_solver_log(monkeypatch, capsys):
+    import tsto_mdo.cli as cli
+    from tsto_mdo.drivers import run_case
+    seen = []
+    monkeypatch.setattr(cli, "main", lambda argv: seen.append(argv) or 0)
+    assert run_case.main(["c.toml", "--out", "o", "--solver-log"]) == 0
+    assert run_case.main(["c.toml"]) == 0
+    assert seen == [["run", "c.toml", "--out", "o", "--solver-log"], ["run", "c.toml"]]
+    with pytest.raises(SystemExit) as exc:
+        run_case.main(["c.toml", "--vehicle-only", "--solver-log"])
+    assert exc.value.code == 2 and "builds no aero table" in capsys.readouterr().err

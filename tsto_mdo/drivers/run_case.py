@@ -143,10 +143,15 @@ def main(argv=None) -> int:
     parser.add_argument("case")
     parser.add_argument("--out")
     parser.add_argument("--vehicle-only", action="store_true")
+    parser.add_argument("--solver-log", action="store_true",
+                        help="keep the VSPAERO solver's files in OUT/vspaero_log/ (tsto run --solver-log)")
     args = parser.parse_args(argv)
+    if args.solver_log and args.vehicle_only:
+        parser.error("--solver-log: the vehicle alone builds no aero table")
     from ..cli import main as cli_main
     return cli_main(["vehicle" if args.vehicle_only else "run", args.case]
-                    + (["--out", args.out] if args.out else []))
+                    + (["--out", args.out] if args.out else [])
+                    + (["--solver-log"] if args.solver_log else []))
 
 
 if __name__ == "__main__":
