@@ -73,7 +73,7 @@ def test_driver_module_runs_as_a_script(tmp_path):
 
 
 def test_driver_script_forwards_solver_log(monkeypatch, capsys):
-    import tsto_mdo.cli as cli
+    from tsto_mdo import cli
     from tsto_mdo.drivers import run_case
     seen = []
     monkeypatch.setattr(cli, "main", lambda argv: seen.append(argv) or 0)

@@ -462,8 +462,8 @@ def test_solver_log_flag_with_avl_writes_nothing_and_says_so(tmp_path, capsys):
     from tsto_mdo.cli import main as cli_main
     assert cli_main(["aero", str(CASES / "baseline.toml"), "--out", str(tmp_path), "--solver-log"]) == 0
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["tsto aero: --solver-log: aero.backend = 'avl' runs in-process and keeps no "
-                   "solver log; nothing written"]
+    assert err == [("tsto aero: --solver-log: aero.backend = 'avl' runs in-process and keeps no "
+                    "solver log; nothing written")]
     assert not (tmp_path / "vspaero_log").exists() and _solver_files(tmp_path) == []
     assert (tmp_path / "summary.json").is_file()
 
@@ -471,8 +471,8 @@ def test_solver_log_flag_with_avl_writes_nothing_and_says_so(tmp_path, capsys):
 def test_solver_log_reaches_the_backend_through_get_backend(tmp_path, monkeypatch):
     """The one construction path: get_backend gives the VSPAERO back end the directory of
     the enclosing solver_log, nothing outside it (no OpenVSP needed: constructor stubbed)."""
-    import tsto_mdo.aero.backend as backend
     import tsto_mdo.aero.vspaero as va
+    from tsto_mdo.aero import backend
     seen = []
 
     class Stub:
