@@ -6,8 +6,9 @@ per-Mach  : ten calls of one Mach each (the old back end's pattern)
 check     : C_L_alpha and k of VSPAERO against AVL on the same vehicle (exposed wing +
             body plate, AVL's default) and AVL's bare reference wing
 
-mesh      : (--mesh-study) C_L_alpha and k of the baseline vehicle at M 0.3 against
-            refinement of each mesh count (run once; numbers in aero/vspaero.py)
+mesh      : (--mesh-study) C_L_alpha and k of the bare baseline wing and the vehicle at
+            M 0.3 over 12-96 strips x 8-24 chordwise panels (and 48 x 32), against their
+            Richardson-extrapolated values (about 15 min; numbers in aero/vspaero.py)
 
 Run: python benchmarks/bench_vspaero.py [--skip-timing] [--skip-check] [--mesh-study]
 """
@@ -91,16 +92,59 @@ def main(argv=None):
     return 0
 
 
-def mesh_study(geom, mach=0.3):
+SPANWISE = (12, 24, 48, 64, 96)
+CHORDWISE = (8, 12, 16, 24)
+CHORD_CHECK = (48, 32)  # the chordwise correction: this mesh against (48, 24)
+
+
+def mesh_study(geom, mach=0.3, spanwise=SPANWISE, chordwise=CHORDWISE, nose_chordwise=8):
+    """C_L_alpha and k of the bare wing and of the vehicle over the spanwise x chordwise
+    grid (and CHORD_CHECK), each against the extrapolated value (see extrapolate; the
+    numbers are in aero/vspaero.py's docstring)."""
     from tsto_mdo.aero.vspaero import VSPAeroBackend
-    print("mesh (wing span x chord / nose chord)  CL_alpha   k(CDiw)  time [s]")
-    for ws, wc, nc in ((12, 12, 8), (24, 12, 8), (48, 12, 8), (24, 6, 8), (24, 24, 8),
-                       (24, 12, 4), (24, 12, 16)):
-        be = VSPAeroBackend(wing_spanwise=ws, wing_chordwise=wc, nose_chordwise=nc)
-        t0 = time.perf_counter()
-        p = be.polar(geom, [mach])
-        print(f"{ws:3d} x {wc:2d} / {nc:2d}  {p.cl_alpha[0]:8.4f}  {p.k_induced[0]:8.5f}  "
-              f"{time.perf_counter() - t0:6.1f}", flush=True)
+    res = {}
+    meshes = [(ws, wc) for ws in spanwise for wc in chordwise] + [CHORD_CHECK]
+    for bare in (True, False):
+        what = "bare wing" if bare else "vehicle"
+        print(f"{what}: wing span x chord / nose chord   CL_alpha   k(CDiw)  time [s]", flush=True)
+        for ws, wc in meshes:
+            be = VSPAeroBackend(wing_spanwise=ws, wing_chordwise=wc, nose_chordwise=nose_chordwise,
+                                fuselage=not bare)
+            t0 = time.perf_counter()
+            p = be.polar(geom, [mach])
+            dt = time.perf_counter() - t0
+            res[(what, ws, wc)] = (float(p.cl_alpha[0]), float(p.k_induced[0]), dt)
+            print(f"  {ws:3d} x {wc:2d} / {nose_chordwise:2d}  {p.cl_alpha[0]:8.4f}  "
+                  f"{p.k_induced[0]:8.5f}  {dt:6.1f}", flush=True)
+    for what in ("bare wing", "vehicle"):
+        ext = []
+        for j, name in ((0, "CL_alpha"), (1, "k")):
+            e = extrapolate({(ws, wc): v[j] for (w, ws, wc), v in res.items() if w == what})
+            ext.append(e["value"])
+            print(f"{what} {name}: extrapolated {e['value']:.5f} (spanwise order {e['p_span']:.2f}, "
+                  f"chordwise correction {e['d_chord']:+.5f})", flush=True)
+        for (w, ws, wc), v in sorted(res.items()):
+            if w == what:
+                ok = all(abs(v[j] / ext[j] - 1) <= 0.01 for j in (0, 1))
+                print(f"    {ws:3d} x {wc:2d}: CL_alpha {v[0] / ext[0] - 1:+7.2%}  k {v[1] / ext[1] - 1:+7.2%}"
+                      f"{'  within 1 %' if ok else ''}")
+    return res
+
+
+def extrapolate(vals, spans=(24, 48, 96), chord=24, chord_check=CHORD_CHECK):
+    """Extrapolated value of vals[(spanwise, chordwise)]: Richardson on the strip counts
+    ``spans`` (ratio 2) at ``chord`` panels, plus the chordwise correction
+    vals[chord_check] - vals[(chord_check[0], chord)] (the chordwise lines are not monotonic
+    up to 24 panels and flat beyond). Errors taken as additive."""
+    f1, f2, f3 = (vals[(n, chord)] for n in spans)
+    d12, d23 = f1 - f2, f2 - f3
+    r = spans[1] / spans[0]
+    if d12 * d23 <= 0 or spans[2] / spans[1] != r:
+        raise ValueError(f"Richardson needs monotonic values at a constant ratio, got {f1}, {f2}, {f3}")
+    p = np.log(d12 / d23) / np.log(r)
+    span_limit = f3 - d23 / (r**p - 1.0)
+    d_chord = vals[chord_check] - vals[(chord_check[0], chord)]
+    return {"value": span_limit + d_chord, "p_span": float(p), "d_chord": float(d_chord)}
 
 
 if __name__ == "__main__":

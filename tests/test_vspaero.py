@@ -2,6 +2,7 @@
 importable, skips cleanly when it is not (CI). The reference is the AVL back end on the
 same vehicle (exposed wing + fuselage plate)."""
 import importlib.util
+import json
 import os
 import subprocess
 import sys
@@ -66,12 +67,17 @@ def test_model_is_avls_vehicle_and_keeps_every_sections_thickness(baseline):
     from tsto_mdo.aero.vsp_model import VSPMesh, build_model
     from tsto_mdo.aero.vspaero import _API_LOCK
     with _API_LOCK:
-        m = build_model(vsp, baseline, VSPMesh())
+        # 24 strips: 5 inside the body, the nose outline through the stations of AVLMesh(body_sections=5)
+        m = build_model(vsp, baseline, VSPMesh(wing_spanwise=24, wing_chordwise=12))
         surf = vsp.GetXSecSurf(m["wing"], 0)
         tc = [vsp.GetParmVal(vsp.GetXSecParm(vsp.GetXSec(surf, k), "ThickChord"))
               for k in range(vsp.GetNumXSec(surf))]
         span = vsp.GetParmVal(m["wing"], "TotalSpan", "WingGeom")
+        bare = build_model(vsp, baseline, VSPMesh(), fuselage=False)  # the mesh study's bare wing
+        n_geoms = len(vsp.FindGeoms())
         vsp.ClearVSPModel()
+    assert bare["nose"] is None and n_geoms == 1
+    assert bare["area"] == pytest.approx(40.68975, rel=1e-9) and bare["span"] == pytest.approx(11.35)
     assert np.allclose(tc, 0.08, atol=1e-9)  # the case's t/c, the tip section included
     assert span == pytest.approx(11.35, rel=1e-9)
     assert m["wing_area"] == pytest.approx(40.68975, rel=1e-9)
@@ -165,12 +171,12 @@ def test_lift_slope_and_induced_drag_against_avl(baseline):
     assert two.cl_alpha[0] == pytest.approx(v.cl_alpha[0], rel=2e-3)
     assert two.k_induced[0] == pytest.approx(v.k_induced[0], rel=5e-3)
     assert v.cl_alpha[1] > v.cl_alpha[0] * 1.05  # compressibility raises the slope
-    # k from VSPAERO's wake (Trefftz) drag: a span efficiency below 1 (the surface CDi
-    # gave impossible e > 1 on coarse meshes); measured 12 % above AVL's k (e 0.88 vs
-    # 0.99), the difference the README reports
+    # k from VSPAERO's wake drag CDiw: a span efficiency below 1 (the surface CDi gave
+    # impossible e > 1 on coarse meshes); on the converged default mesh measured 19.6 % /
+    # 23.1 % above AVL's k at M 0.3 / 0.6 (e 0.83 vs 0.99), the difference the README reports
     e = 1.0 / (np.pi * baseline.planform.aspect_ratio * v.k_induced)
     assert np.all((e > 0.8) & (e < 1.0))
-    assert np.allclose(v.k_induced, a.k_induced, rtol=0.15)
+    assert v.k_induced / a.k_induced == pytest.approx([1.196, 1.231], rel=0.02)
 
 
 @needs_openvsp
@@ -180,22 +186,40 @@ def test_cranked_alternative_wing_against_avl():
     v = get_backend("vspaero").polar(g, [0.3])
     a = AVLBackend().polar(g, [0.3])
     assert v.info["lattice_area"] > g.planform.area  # wing + nose plate, checked in polar()
-    assert v.cl_alpha[0] == pytest.approx(a.cl_alpha[0], rel=0.03)  # measured +0.01 %
-    assert v.k_induced[0] == pytest.approx(a.k_induced[0], rel=0.06)  # measured +4.6 %
+    assert v.cl_alpha[0] == pytest.approx(a.cl_alpha[0], rel=0.03)  # measured +1.6 %
+    assert v.k_induced[0] / a.k_induced[0] == pytest.approx(1.079, rel=0.02)  # measured +7.9 %
+
+
+def test_case_default_mesh_is_the_back_ends():
+    from tsto_mdo.aero.vsp_model import VSPMesh
+    a = load_case(CASES / "baseline.toml").aero
+    assert (a.vsp_wing_spanwise, a.vsp_wing_chordwise, a.vsp_nose_chordwise) == (64, 24, 8)
+    m = VSPMesh()
+    assert (m.wing_spanwise, m.wing_chordwise, m.nose_chordwise) == (64, 24, 8)
 
 
 @pytest.mark.slow
 @needs_openvsp
 def test_default_mesh_is_converged(baseline, fresh_cache):
-    """The study of aero/vspaero.py: the default against each count refined."""
+    """The study of aero/vspaero.py: the default (64 x 24 / 8) within 1 % of the finest
+    spanwise mesh (96 strips; M 0.1 and 0.3, bare wing and vehicle) and of 32 chordwise
+    panels (vehicle, M 0.3) on C_L_alpha and k; 48 x 24, within 1 % at M 0.3, is not at
+    M 0.1 (k 5.5 % low, measured), nor was the former default 24 x 12 (6 %)."""
     from tsto_mdo.aero.vspaero import VSPAeroBackend
+    mach = [0.1, 0.3]
+    for fuselage in (True, False):
+        default = VSPAeroBackend(fuselage=fuselage).polar(baseline, mach)
+        assert (default.info["mesh"].wing_spanwise, default.info["mesh"].wing_chordwise) == (64, 24)
+        fine = VSPAeroBackend(fuselage=fuselage, wing_spanwise=96).polar(baseline, mach)
+        assert np.allclose(default.cl_alpha, fine.cl_alpha, rtol=0.01, atol=0), fuselage
+        assert np.allclose(default.k_induced, fine.k_induced, rtol=0.01, atol=0), fuselage
+        for coarser in ({"wing_spanwise": 48}, {"wing_spanwise": 24, "wing_chordwise": 12}):
+            c = VSPAeroBackend(fuselage=fuselage, **coarser).polar(baseline, [0.1])
+            assert c.k_induced[0] < 0.96 * fine.k_induced[0], (fuselage, coarser)
     default = VSPAeroBackend().polar(baseline, [0.3])
-    # (refined option, k tolerance): 24 chordwise panels move k by 1.1 % (measured)
-    for fine, k_tol in (({"wing_spanwise": 36}, 0.01), ({"wing_chordwise": 24}, 0.015),
-                        ({"nose_chordwise": 16}, 0.01)):
-        f = VSPAeroBackend(**fine).polar(baseline, [0.3])
-        assert default.cl_alpha[0] == pytest.approx(f.cl_alpha[0], rel=0.01), fine
-        assert default.k_induced[0] == pytest.approx(f.k_induced[0], rel=k_tol), fine
+    chord = VSPAeroBackend(wing_chordwise=32).polar(baseline, [0.3])
+    assert default.cl_alpha[0] == pytest.approx(chord.cl_alpha[0], rel=0.01)
+    assert default.k_induced[0] == pytest.approx(chord.k_induced[0], rel=0.01)
 
 
 # ------------------------------------------------------------------ one call, isolation
@@ -376,3 +400,91 @@ def test_missing_viewer_does_not_hang(tmp_path):
 def test_missing_helper_package_is_a_clear_error(tmp_path, module):
     line = _check_in_child(tmp_path, block=f"sys.modules[{module!r}] = None")[-1]
     assert line.startswith("UNAVAILABLE") and f"'{module}'" in line and "pip install" in line
+
+
+# ------------------------------------------------------------------ --solver-log
+def _coarse_vspaero_case(tmp_path):
+    case = tmp_path / "vsp_coarse.toml"
+    case.write_text(f'extends = "{CASES / "baseline.toml"}"\n[case]\nname = "vsp_coarse"\n'
+                    '[aero]\nbackend = "vspaero"\nvsp_wing_spanwise = 12\nvsp_wing_chordwise = 6\n'
+                    'vsp_nose_chordwise = 4\nmach_subsonic = [0.3, 0.6]\n')
+    return case
+
+
+def _clear_aero_caches():
+    from tsto_mdo.aero import tables
+    from tsto_mdo.aero.vspaero import VSPAeroBackend
+    tables.clear_cache()
+    VSPAeroBackend.clear_cache()
+
+
+def _solver_files(folder):
+    return sorted(str(p.relative_to(folder)) for p in Path(folder).rglob("*")
+                  if p.name.startswith(("Unnamed", "vehicle.", "vspaero")) or p.suffix in
+                  (".vspaero", ".polar", ".history", ".lod", ".vspgeom", ".vsp3", ".log"))
+
+
+@needs_openvsp
+def test_solver_log_flag_keeps_vspaero_files_under_out_only(tmp_path, monkeypatch, capsys):
+    from tsto_mdo.cli import main as cli_main
+    case = _coarse_vspaero_case(tmp_path)
+    cwd = tmp_path / "cwd"
+    cwd.mkdir()
+    monkeypatch.chdir(cwd)
+    _clear_aero_caches()
+    with_log, without = tmp_path / "with_log", tmp_path / "without"
+    try:
+        assert cli_main(["aero", str(case), "--out", str(with_log), "--solver-log"]) == 0
+        assert f"solver files of aero.backend = 'vspaero' in {with_log / 'vspaero_log'}" in capsys.readouterr().out
+        _clear_aero_caches()  # solve again: a cached polar leaves no log
+        assert cli_main(["aero", str(case), "--out", str(without)]) == 0
+    finally:
+        _clear_aero_caches()
+    runs = sorted((with_log / "vspaero_log").iterdir())
+    assert len(runs) == 1  # one solver call for the table (both Mach numbers)
+    (run,) = runs
+    assert {p.name for p in run.iterdir()} >= {"vspaero.log", "vehicle.vspaero", "vehicle.polar"}
+    assert "Mach = 0.3, 0.6" in (run / "vehicle.vspaero").read_text()
+    assert len((run / "vspaero.log").read_text()) > 10_000  # the solver's whole output
+    # without the flag: no solver file anywhere under OUT, none in the current directory
+    assert _solver_files(without) == []
+    assert not (without / "vspaero_log").exists()
+    assert os.listdir(cwd) == []
+    # the flag changes nothing in the results
+    s1 = json.loads((with_log / "summary.json").read_text())["aero"]
+    s2 = json.loads((without / "summary.json").read_text())["aero"]
+    assert s1 == s2 and s1["max_lift_to_drag_mach_0_3"] > 5.0
+    for name in ("aero_cl.csv", "aero_cd.csv", "aero_mach.csv"):
+        assert (with_log / name).read_bytes() == (without / name).read_bytes(), name
+
+
+def test_solver_log_flag_with_avl_writes_nothing_and_says_so(tmp_path, capsys):
+    from tsto_mdo.cli import main as cli_main
+    assert cli_main(["aero", str(CASES / "baseline.toml"), "--out", str(tmp_path), "--solver-log"]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [("tsto aero: --solver-log: aero.backend = 'avl' runs in-process and keeps no "
+                    "solver log; nothing written")]
+    assert not (tmp_path / "vspaero_log").exists() and _solver_files(tmp_path) == []
+    assert (tmp_path / "summary.json").is_file()
+
+
+def test_solver_log_reaches_the_backend_through_get_backend(tmp_path, monkeypatch):
+    """The one construction path: get_backend gives the VSPAERO back end the directory of
+    the enclosing solver_log, nothing outside it (no OpenVSP needed: constructor stubbed)."""
+    import tsto_mdo.aero.vspaero as va
+    from tsto_mdo.aero import backend
+    seen = []
+
+    class Stub:
+        def __init__(self, **options):
+            seen.append(options.get("log_dir"))
+
+    monkeypatch.setattr(va, "VSPAeroBackend", Stub)
+    monkeypatch.setattr(backend, "_INSTANCES", {})
+    backend.get_backend("vspaero", wing_spanwise=12)
+    with backend.solver_log(tmp_path / "log"):
+        backend.get_backend("vspaero", wing_spanwise=12)
+        backend.get_backend("avl")  # AVL takes no log_dir
+    backend.get_backend("vspaero", wing_spanwise=12)  # the earlier instance again
+    assert seen == [None, str(tmp_path / "log")]
+    assert not (tmp_path / "log").exists()  # the directory is made only by a solver call
