@@ -97,7 +97,8 @@ def test_model_is_avls_vehicle_and_keeps_every_sections_thickness(baseline):
 def test_symmetric_vehicle_has_no_side_force_and_lattice_matches(baseline, tmp_path, monkeypatch, capfd):
     from tsto_mdo.aero.vspaero import VSPAeroBackend
     monkeypatch.chdir(tmp_path)
-    cols = VSPAeroBackend().run_columns(baseline, [0.3], alphas_deg=[5.0])
+    # the whole vehicle (symmetry=False): the half model's side force is one side's
+    cols = VSPAeroBackend(symmetry=False).run_columns(baseline, [0.3], alphas_deg=[5.0])
     for name in ("CStot", "CSiw", "CMxtot", "CMztot"):  # side force, roll and yaw moments
         assert abs(cols[name][0]) < 1e-4, (name, cols[name])
     assert cols["CLi"][0] > 0.25  # and it does lift
@@ -188,6 +189,21 @@ def test_cranked_alternative_wing_against_avl():
     assert v.info["lattice_area"] > g.planform.area  # wing + nose plate, checked in polar()
     assert v.cl_alpha[0] == pytest.approx(a.cl_alpha[0], rel=0.03)  # measured +1.6 %
     assert v.k_induced[0] / a.k_induced[0] == pytest.approx(1.079, rel=0.02)  # measured +7.9 %
+
+
+@needs_openvsp
+def test_xz_symmetry_half_model_gives_the_whole_vehicles_polar(baseline, fresh_cache):
+    """VSPAERO's XZ symmetry (the default) solves the half vehicle: the same lift and
+    wake-induced drag as the whole one, the whole lattice area (twice the half's)."""
+    from tsto_mdo.aero.vspaero import VSPAeroBackend
+    assert VSPAeroBackend().symmetry is True
+    half = VSPAeroBackend(**COARSE, symmetry=True).run_columns(baseline, [0.3, 0.9])
+    whole = VSPAeroBackend(**COARSE, symmetry=False).run_columns(baseline, [0.3, 0.9])
+    assert half["_model"]["symmetry"] and not whole["_model"]["symmetry"]
+    area = whole["_model"]["lattice_area"]
+    assert half["_model"]["lattice_area"] == pytest.approx(area, rel=1e-8)
+    for name in ("CLi", "CDiw", "CMytot"):
+        assert np.allclose(half[name], whole[name], rtol=1e-3, atol=1e-6), name
 
 
 def test_case_default_mesh_is_the_back_ends():

@@ -83,9 +83,24 @@ k (vehicle, M 0.1 / 0.15 / 0.2: k 0.1133 / 0.1134 / 0.1138 [wake 16 nodes at 0.2
 stay on the plateau (M 0.1: k 0.11977 / 0.11994, C_L_alpha 3.1565 / 3.1449; M 0.2: 0.12004
 / 0.12023). The default is the next cheapest, 64 x 24 / 8: M 0.3, bare wing C_L_alpha
 +0.22 %, k +0.20 %; vehicle +0.42 %, -0.21 % of the extrapolated values; M 0.1, vehicle,
-+0.37 % and -0.14 % of 96 strips. The baseline's 10-Mach polar (one call) costs 12.3 / 78.5 /
-130 s of solver CPU time at 24 x 12 / 48 x 24 / 64 x 24 (single-threaded: the idle-machine
-wall time); no mesh within 1 % meets the 15 s goal. Nose plate at 48 x 24: 4 / 16 chordwise panels change C_L_alpha
++0.37 % and -0.14 % of 96 strips. The baseline's 10-Mach polar (one call) cost 12.3 / 78.5 /
+130 s of solver CPU time at 24 x 12 / 48 x 24 / 64 x 24 on the whole vehicle (single-threaded:
+the idle-machine wall time; these are the study's figures).
+Solver time (as the sweep of ``benchmarks/bench_vspaero.py``; 64 x 24 / 8, 10 Mach, 2-core
+machine shared with other work, load average 1-3): whole vehicle 131 s CPU / 136 s wall;
+XZ symmetry (the default, ``symmetry``), half the lattice: 68 s CPU / 74 s wall, C_L_alpha within +0.053 % (M 0.95;
++0.048 % at 0.9, -0.006 % at 0.1, 0.001 % at 0.3) and k within 0.005 % of the whole vehicle's.
+Frozen multipole interaction lists (``FreezeMultiPoleAtIteration`` 1, the default): 5-10 %
+less CPU in paired 3-Mach runs (M 0.1 / 0.3 / 0.9: 20.1 / 18.8 s against 21.1 / 20.9 s),
+C_L_alpha and k unchanged to 3e-6; the 10-Mach table with both, 74 s CPU / 85 s wall at load
+2.6-3.1 (the load's noise is larger than the gain). ``threads`` = 2 (``-omp 2``): identical
+results, no gain on this loaded machine (10 Mach, half model: 109 s CPU / 103 s wall against 68
+/ 74 s with 1 thread at load 2.4-2.9; with the frozen lists 77 s CPU / 74 s wall against 74 /
+85 s), so the default stays 1. Not result-neutral: ``FarAway`` 3 for 5 (multipole far-field
+factor), 1.6 x faster, C_L_alpha -0.7 %; the GMRES tolerance (``ForwardGMRESConvergenceFactor``
+0.5 / 2) saves under 10 % (within the noise) for up to +0.05 %. Wake iterations are already
+VSPAERO's minimum (3). No mesh within 1 % meets the 15 s goal.
+Nose plate at 48 x 24: 4 / 16 chordwise panels change C_L_alpha
 by -0.04 % / +0.03 % and k by -0.01 % / +0.01 %. Wake: VSPAERO runs at least 3 relaxation
 iterations (48 x 24: 5 iterations change C_L_alpha -0.05 %, k +0.12 %); a 16-node wake in
 place of 8 changes C_L_alpha -0.09 % / -0.16 % and k +0.17 % / +0.36 % (48 x 24 vehicle /
@@ -213,7 +228,11 @@ class VSPAeroBackend:
     (results do not depend on it; the CLI's ``--solver-log``, via
     :func:`tsto_mdo.aero.backend.solver_log`);
     ``fuselage``: False for the bare reference wing without the nose plate (the mesh
-    study's; as AVL's ``fuselage=False``).
+    study's; as AVL's ``fuselage=False``);
+    ``symmetry``: VSPAERO's XZ symmetry (``Symmetry`` of ``VSPAEROComputeGeometry`` and
+    ``VSPAEROSweep``), the half vehicle solved (default; half the solver time, the polar
+    within 0.06 %, see the module docstring); False solves the whole vehicle (the side-force
+    check; the half model's ``CStot`` is one side's). The friction model is always whole.
     """
     name = "vspaero"
     _cache: OrderedDict[tuple, np.ndarray] = OrderedDict()  # noqa: RUF012 - shared on purpose
@@ -225,7 +244,7 @@ class VSPAeroBackend:
                  friction: str = "project", reference_altitude_m: float = 10_000.0,
                  alphas_deg=DEFAULT_ALPHAS_DEG, threads: int = 1,
                  timeout_s: float = DEFAULT_TIMEOUT_S, log_dir: str | None = None,
-                 fuselage: bool = True):
+                 fuselage: bool = True, symmetry: bool = True):
         from .vsp_model import VSPMesh
 
         d = VSPMesh()
@@ -254,7 +273,7 @@ class VSPAeroBackend:
         self.wake_iterations, self.wake_nodes, self.threads = int(wake_iterations), int(wake_nodes), int(threads)
         self.friction, self.reference_altitude_m = friction, float(reference_altitude_m)
         self.alphas_deg, self.timeout_s, self.log_dir = a, float(timeout_s), log_dir
-        self.fuselage = bool(fuselage)
+        self.fuselage, self.symmetry = bool(fuselage), bool(symmetry)
         self.vsp = _import_openvsp()
         self.solver = solver_executable(self.vsp)
 
@@ -262,17 +281,19 @@ class VSPAeroBackend:
     def _key(self, geom: AeroGeometry) -> str:
         return geom.fingerprint("vspaero", self.mesh, self.wake_iterations, self.wake_nodes,
                                 self.alphas_deg, self.friction, self.reference_altitude_m,
-                                self.fuselage)
+                                self.fuselage, self.symmetry)
 
     # ------------------------------------------------------------------ one solver call
     def _write_inputs(self, geom: AeroGeometry, workdir: str, reynolds_cref: float,
-                      friction_model: bool = False) -> dict:
+                      friction_model: bool = False, symmetry: bool | None = None) -> dict:
         """Build the model (the lattice, or the wetted vehicle for ``CDo``) and write the
         VSPAERO input files into ``workdir``."""
         from .vsp_model import build_friction_model, build_model
 
         vsp = self.vsp
         pf = geom.planform
+        if symmetry is None:  # the friction model (the wetted vehicle) is always whole
+            symmetry = self.symmetry and not friction_model
         from .avl import quiet_fortran  # OpenVSP prints the solver command line
 
         with _API_LOCK, quiet_fortran():
@@ -286,6 +307,7 @@ class VSPAeroBackend:
             thick, thin = model.get("thick_set", vsp.SET_NONE), model.get("thin_set", vsp.SET_ALL)
             vsp.SetIntAnalysisInput(g, "GeomSet", [thick])  # panel-method (thick) surfaces
             vsp.SetIntAnalysisInput(g, "ThinGeomSet", [thin])  # vortex-lattice surfaces
+            vsp.SetIntAnalysisInput(g, "Symmetry", [int(symmetry)])
             vsp.ExecAnalysis(g)
             a = "VSPAEROSweep"
             vsp.SetAnalysisInputDefaults(a)
@@ -301,9 +323,14 @@ class VSPAeroBackend:
             vsp.SetIntAnalysisInput(a, "WakeNumIter", [self.wake_iterations])
             vsp.SetIntAnalysisInput(a, "NumWakeNodes", [self.wake_nodes])
             vsp.SetIntAnalysisInput(a, "NCPU", [self.threads])
+            vsp.SetIntAnalysisInput(a, "Symmetry", [int(symmetry)])
+            # multipole interaction lists built once, not rebuilt per wake iteration: 5-10 %
+            # less solver time, C_L_alpha and k unchanged to 3e-6 (module docstring)
+            vsp.SetIntAnalysisInput(a, "FreezeMultiPoleAtIteration", [1])
             vsp.SetIntAnalysisInput(a, "StopBeforeRun", [1])  # write the set-up file only
             vsp.ExecAnalysis(a)
             vsp.ClearVSPModel()
+        model["symmetry"] = bool(symmetry)
         for ext in (".vspgeom", ".vspaero"):
             if not os.path.isfile(os.path.join(workdir, "vehicle" + ext)):
                 raise om.AnalysisError(f"OpenVSP did not write the VSPAERO input vehicle{ext}")
@@ -338,7 +365,9 @@ class VSPAeroBackend:
                                        f"last output:\n{tail}")
             cols = read_polar(polar_file)
             if not friction_model:
-                model["lattice_area"] = _lattice_area(os.path.join(work, "vehicle.vspgeom"))
+                # with XZ symmetry the solver's lattice is the half vehicle (y >= 0)
+                model["lattice_area"] = ((2.0 if model["symmetry"] else 1.0)
+                                         * _lattice_area(os.path.join(work, "vehicle.vspgeom")))
         model["solve_time_s"] = elapsed
         model["reynolds_cref"] = re_cref
         return cols, model, log
@@ -442,7 +471,8 @@ class VSPAeroBackend:
         return out
 
     def run_columns(self, geom: AeroGeometry, mach, alphas_deg=None) -> dict:
-        """Raw polar columns of one uncached VSPAERO call (checks: side force, moments)."""
+        """Raw polar columns of one uncached VSPAERO call (checks: side force, moments;
+        with ``symmetry`` the lateral columns are the half model's)."""
         m = check_subsonic_mach(mach)
         alphas = None if alphas_deg is None else tuple(float(v) for v in np.atleast_1d(alphas_deg))
         cols, model, _ = self._run(geom, m, alphas_deg=alphas)  # the instance is not changed
