@@ -89,9 +89,11 @@ the idle-machine wall time; these are the study's figures).
 Solver time (as the sweep of ``benchmarks/bench_vspaero.py``; 64 x 24 / 8, 10 Mach, 2-core
 machine shared with other work, load average 1-3): whole vehicle 131 s CPU / 136 s wall;
 XZ symmetry (the default, ``symmetry``), half the lattice: 68 s CPU / 74 s wall, C_L_alpha within +0.053 % (M 0.95;
-+0.048 % at 0.9, -0.006 % at 0.1, 0.001 % at 0.3) and k within 0.005 % of the whole vehicle's.
++0.048 % at 0.9, -0.006 % at 0.1, 0.001 % at 0.3) and k within 0.005 % of the whole vehicle's
+(alternative wing, M 0.1 / 0.3 / 0.9: C_L_alpha +0.017 / +0.052 / +0.077 %, k within 0.009 %).
 Frozen multipole interaction lists (``FreezeMultiPoleAtIteration`` 1, the default): 5-10 %
-less CPU in paired 3-Mach runs (M 0.1 / 0.3 / 0.9: 20.1 / 18.8 s against 21.1 / 20.9 s),
+less CPU in paired 3-Mach runs (M 0.1 / 0.3 / 0.9: 20.1 / 18.8 s against 21.1 / 20.9 s;
+alternative wing 17.5 s against 19.3 s),
 C_L_alpha and k unchanged to 3e-6; the 10-Mach table with both, 74 s CPU / 85 s wall at load
 2.6-3.1 (the load's noise is larger than the gain). ``threads`` = 2 (``-omp 2``): identical
 results, no gain on this loaded machine (10 Mach, half model: 109 s CPU / 103 s wall against 68
