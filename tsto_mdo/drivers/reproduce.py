@@ -86,7 +86,7 @@ def closure_table(res: DoeResult) -> str:
     rows = res.rows()
     dv_cols = [k for k in dict.fromkeys(k for r in rows for k in r)
                if k.startswith("closure.") and k.split(".", 1)[1] in {
-                   "staging_flight_path_angle_deg", "first_stage.propellant_mass_kg", "upper_stage.propellant_mass_kg"}]
+                   "trajectory.staging_flight_path_angle_deg", "first_stage.propellant_mass_kg", "upper_stage.propellant_mass_kg"}]
     head = ["case", "status", "PMF [%]", *[c.split(".", 1)[1] for c in dv_cols], "iterations", "evaluations",
             "peak heat flux [kW/m2]", "max load factor", "binding requirement"]
     lines = ["| " + " | ".join(head) + " |", "| :--- | :--- |" + " ---: |" * (len(head) - 3) + " :--- |"]
