@@ -17,11 +17,11 @@ import dataclasses
 import numpy as np
 import openmdao.api as om
 
+from .. import names
 from ..aero.table import AeroTable
 from ..case import Trajectory
 from ..trajectory.first_stage import FirstStageInputs, simulate_first_stage
 from ..trajectory.states import StageThrust
-from .. import names
 from .case_io import add_case_input
 
 FD_STEP = 1e-4  # relative forward-difference step (see module docstring)
@@ -37,11 +37,12 @@ _RETURN = {
 }
 _BUDGET = ("flight_velocity", "gravity_loss", "aerodynamic_loss", "pressure_loss", "other_loss",
            "steering_loss", "total")
-# the staging state: summary key of ``staging`` -> (attribute of the result, ref)
-_STAGING = {"time_s": ("time", 100.0), "altitude_km": ("altitude", 100.0), "velocity_m_s": ("velocity", 1e3),
-            "flight_path_angle_deg": ("flight_path_angle", 1.0), "downrange_km": ("downrange", 10.0)}
-# the summary's units of a staging attribute are not the simulation's SI ones
-_STAGING_UNITS = {"time": "s", "altitude": "m", "velocity": "m/s", "flight_path_angle": "rad", "downrange": "m"}
+# the staging state: summary key of ``staging`` -> (attribute of the result, its SI units,
+# starting value, ref); the summary reads it in the key's units
+_STAGING = {"time_s": ("time", "s", 160.0, 1.0), "altitude_km": ("altitude", "m", 1e5, 1e5),
+            "velocity_m_s": ("velocity", "m/s", 1800.0, 1e3),
+            "flight_path_angle_deg": ("flight_path_angle", "rad", 1.3, 1.0),
+            "downrange_km": ("downrange", "m", 3e4, 1e4)}
 
 
 class FirstStageTrajectoryComp(om.ExplicitComponent):
@@ -78,9 +79,8 @@ class FirstStageTrajectoryComp(om.ExplicitComponent):
         add_case_input(self, "trajectory.boostback.reserve_fraction", st.boostback.reserve_fraction)
         add_case_input(self, "trajectory.ascent.pullup_delay_s", st.ascent.pullup_delay_s)
         add_case_input(self, "trajectory.ascent.pullup_extra_aoa_deg", st.ascent.pullup_extra_aoa_deg)
-        for key, (attr, ref) in _STAGING.items():
-            self.add_output(names.variable("staging." + key), 1.0, units=_STAGING_UNITS[attr],
-                            ref=ref * (1e3 if attr in ("altitude", "downrange") else 1.0))
+        for key, (_attr, units, val, ref) in _STAGING.items():
+            self.add_output(names.variable("staging." + key), val, units=units, ref=ref)
         for name in _BUDGET:
             self.add_output(f"first_stage:delta_v:{name}", 100.0, units="m/s", ref=1e3)
         for key, ref in _RETURN.items():
@@ -114,7 +114,7 @@ class FirstStageTrajectoryComp(om.ExplicitComponent):
         res = simulate_first_stage(inp)
         if not self.under_approx:
             self.last_run = res
-        for key, (attr, _ref) in _STAGING.items():
+        for key, (attr, *_rest) in _STAGING.items():
             outputs[names.variable("staging." + key)] = getattr(res.staging, attr)
         for name in _BUDGET:
             outputs[f"first_stage:delta_v:{name}"] = getattr(res.delta_v, name)

@@ -24,11 +24,18 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import openmdao.api as om
 
 from .. import names
 from ..trajectory.states import StageThrust, StagingState
-from ..trajectory.upper_stage import GUIDANCE_MODES, UpperStageInputs, simulate_upper_stage, target_inclination
+from ..trajectory.upper_stage import (
+    GUIDANCE_MODES,
+    UpperStageInputs,
+    simulate_upper_stage,
+    steering_end_gamma,
+    target_inclination,
+)
 from .case_io import add_case_input
 
 # input -> (units, default, FD step in those units); case keys are added by their key
@@ -62,9 +69,8 @@ _VALUE_RULES = {
     # "sso" -> the sun-synchronous inclination (Eq. 3.20-3.21), in the key's degrees
     "mission.orbit_inclination_deg": lambda c: math.degrees(target_inclination(c.mission)),
     # "none" (the step ends on its duration only) -> 0, unused
-    _STEERING + "end_flight_path_angle_deg": lambda c: [
-        0.0 if s.end_flight_path_angle_deg == "none" else s.end_flight_path_angle_deg
-        for s in c.upper_stage.steering] or [0.0],
+    _STEERING + "end_flight_path_angle_deg": lambda c: np.degrees(
+        np.nan_to_num(steering_end_gamma(c.upper_stage.steering))).tolist() or [0.0],
 }
 
 

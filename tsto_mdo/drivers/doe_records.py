@@ -16,17 +16,16 @@ from pathlib import Path
 
 import numpy as np
 
-from ..components.errors import discipline_from_traceback
 from .. import names
+from ..components.errors import discipline_from_traceback
 from ..groups.mission import DISCIPLINES
-from ..reporting.mission_summary import keys_by_discipline
 from ..outdir import atomic_write_text
-
+from ..reporting.mission_summary import KEYS_BY_DISCIPLINE
 
 # --------------------------------------------------------------------------- outputs
 # Recorded quantities: every summary key (Contract 2) the model computes, each read from the
 # variable its key names (tsto_mdo.names), by the discipline that computes it
-OUTPUT_DISCIPLINES: dict[str, str] = {key: d for d, keys in keys_by_discipline().items() for key in keys}
+OUTPUT_DISCIPLINES: dict[str, str] = {key: d for d, keys in KEYS_BY_DISCIPLINE.items() for key in keys}
 OUTPUTS = tuple(OUTPUT_DISCIPLINES)
 DEFAULT_OUTPUTS = (
     "staging.velocity_m_s", "first_stage.delta_v_m_s.aerodynamic_loss",

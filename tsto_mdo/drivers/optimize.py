@@ -42,9 +42,15 @@ import openmdao.api as om
 from .. import names
 from ..case import CaseConfig, CaseError, dump_case, load_case, with_overrides
 from ..groups.mission import LIMITS, Mission, mission_names
+from ..groups.vehicle import VEHICLE_KEYS
+from ..optimizer_drivers import (
+    BackoffScipyOptimizeDriver,
+    BookkeepingPyOptSparseDriver,
+    IpoptDriver,
+    OptimizationAborted,
+)
+from ..reporting.mission_summary import FLIGHT_KEYS
 from ..reporting.summary import format_table, write_summary
-from ..optimizer_drivers import (BackoffScipyOptimizeDriver, BookkeepingPyOptSparseDriver, IpoptDriver,
-                                OptimizationAborted)
 from .optimizers import OptimizerChoice, resolve_optimizer
 
 # name, lower, upper, ref. Burn 1 of the upper stage must end climbing (flight-path angle
@@ -83,15 +89,8 @@ def resolve_design_variable(name: str, config: CaseConfig, inputs: set[str]) -> 
 def resolve_output(what: str, name: str, outputs: set[str]) -> tuple[str, str | None]:
     """An objective or constraint (a summary key path) -> (model output, units)."""
     if names.variable(name) not in outputs:
-        raise _unknown(what, name, {k for k in _output_keys() if names.variable(k) in outputs})
+        raise _unknown(what, name, {k for k in VEHICLE_KEYS + FLIGHT_KEYS if names.variable(k) in outputs})
     return names.variable(name), names.units(name)
-
-
-def _output_keys() -> tuple[str, ...]:
-    """The summary keys the model computes (for the list of allowed names in an error)."""
-    from ..reporting.mission_summary import FLIGHT_KEYS
-    from ..groups.vehicle import VEHICLE_KEYS
-    return VEHICLE_KEYS + FLIGHT_KEYS
 
 
 @dataclass

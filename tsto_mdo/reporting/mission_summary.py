@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from .. import names
 from ..groups.mission import LIMITS
+from ..groups.vehicle import VEHICLE_KEYS, vehicle_summary
 from .summary import format_stage_columns, format_table, vehicle_report
 
 
@@ -72,14 +73,12 @@ STEERING_LAW_KEYS = ("upper_stage.steering_law.pitch_at_staging_deg",
 FLIGHT_KEYS = AERO_KEYS + STAGING_KEYS + FIRST_STAGE_BUDGET + RETURN_KEYS + UPPER_STAGE_KEYS + STEERING_LAW_KEYS
 
 
-def keys_by_discipline() -> dict[str, tuple[str, ...]]:
-    """The summary keys each discipline computes, in the model's execution order
-    (tsto_mdo.groups.mission.DISCIPLINES): a DOE drops those of a failed discipline and
-    of the ones after it, which hold a previous case's values."""
-    from ..groups.vehicle import VEHICLE_KEYS
-    return {"vehicle": VEHICLE_KEYS, "aero": AERO_KEYS,
-            "first_stage_trajectory": STAGING_KEYS + FIRST_STAGE_BUDGET + RETURN_KEYS,
-            "upper_stage_trajectory": UPPER_STAGE_KEYS}
+# The summary keys each discipline computes, in the model's execution order
+# (tsto_mdo.groups.mission.DISCIPLINES): a DOE drops those of a failed discipline and of the
+# ones after it, which hold a previous case's values
+KEYS_BY_DISCIPLINE = {"vehicle": VEHICLE_KEYS, "aero": AERO_KEYS,
+                      "first_stage_trajectory": STAGING_KEYS + FIRST_STAGE_BUDGET + RETURN_KEYS,
+                      "upper_stage_trajectory": UPPER_STAGE_KEYS}
 
 
 FLAGS = ("return.returns_to_runway", "upper_stage.orbit.reached")  # 0/1 outputs, booleans in the summary
@@ -89,12 +88,12 @@ def _read_computed(prob, keys, discipline: str) -> dict:
     """{key: value} of the keys a discipline computed in the last run; {} if it did not run."""
     if not prob.model.ran(discipline):
         return {}
-    return {k: (bool(v > 0.5) if k in FLAGS else v) for k in keys for v in [names.read(prob, k)]}
+    values = {k: names.read(prob, k) for k in keys}
+    return {k: bool(v > 0.5) if k in FLAGS else v for k, v in values.items()}
 
 
 def mission_summary(prob, config, *, error: str | None = None, wall_time: float | None = None) -> dict:
     """Every key of Contract 2 (DESIGN.md) that the run computed, read from the model's outputs."""
-    from ..groups.vehicle import vehicle_summary
 
     summary: dict = {"case": config.case.name}
     try:
