@@ -920,10 +920,17 @@ def _read_raw(path: Path, chain: tuple[Path, ...] = ()) -> dict:
 
 
 @functools.cache
+def type_hints(cls: type) -> dict[str, Any]:
+    """The resolved field types of a case dataclass, computed once per class: a sweep builds a
+    case per point and ``typing.get_type_hints`` was a third of that build."""
+    return typing.get_type_hints(cls)
+
+
+@functools.cache
 def key_paths(cls: type | None = None, prefix: str = "") -> tuple[str, ...]:
     """Every key path of the case format (tables too), an array of tables as ``name[]``."""
     cls = cls or CaseConfig
-    hints = typing.get_type_hints(cls)
+    hints = type_hints(cls)
     paths = []
     for f in dataclasses.fields(cls):
         if f.metadata.get("internal"):
@@ -1043,7 +1050,7 @@ def _convert(path: str, value: Any, typ: Any, meta: dict) -> Any:
 
 
 def _build(cls: type, raw: dict, prefix: str = "") -> Any:
-    hints = typing.get_type_hints(cls)
+    hints = type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls) if not f.metadata.get("internal")}
     for key in raw:
         if key not in fields:
