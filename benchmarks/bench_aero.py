@@ -26,11 +26,15 @@ if str(ROOT) not in sys.path:  # run from a checkout without installing
 def baseline_body(config):
     import openmdao.api as om
 
+    from tsto_mdo import names
+    from tsto_mdo.components.case_io import case_input_keys
     from tsto_mdo.components.geometry import GeometryComp
     from tsto_mdo.physics.geometry import body_shape
     prob = om.Problem()
-    prob.model.add_subsystem("geo", GeometryComp(config=config), promotes=["*"])
+    prob.model.add_subsystem("geo", GeometryComp(**GeometryComp.case_options(config)), promotes=["*"])
     prob.setup()
+    for key in case_input_keys(prob.model):  # the case's values, as the vehicle group sets them
+        prob.set_val(names.variable(key), names.input_value(config, key), units=names.units(key))
     prob.set_val("first_stage:thrust_vac", 531e3, units="N")  # Table 4.1
     prob.set_val("upper_stage:thrust_vac", 39.8e3, units="N")
     prob.run_model()

@@ -6,6 +6,8 @@ import numpy as np
 import openmdao.api as om
 import pytest
 
+from case_component import case_problem
+
 from tsto_mdo.aero.tables import build_aero_table_from_case
 from tsto_mdo.case import load_case, with_overrides
 from tsto_mdo.components.geometry import GeometryComp
@@ -17,8 +19,7 @@ THRUST_VAC_N = {"first_stage": 531e3, "upper_stage": 39.8e3}
 
 
 def body_from_config(config):
-    prob = om.Problem()
-    prob.model.add_subsystem("geo", GeometryComp(config=config), promotes=["*"])
+    prob = case_problem(config, GeometryComp(**GeometryComp.case_options(config)), "geo")
     prob.setup()
     for st, t in THRUST_VAC_N.items():
         prob.set_val(f"{st}:thrust_vac", t, units="N")

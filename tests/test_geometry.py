@@ -5,6 +5,7 @@ import numpy as np
 import openmdao.api as om
 import pytest
 from openmdao.utils.assert_utils import assert_check_partials
+from case_component import case_problem
 from partials_check import check_partials_declared
 
 from tsto_mdo.case import load_case
@@ -180,8 +181,8 @@ def test_parallel_layout_is_shorter_with_larger_base():
 def test_partials_geometry_and_planform():
     for layout in ("series", "parallel"):
         config = load_case(CASES / ("baseline.toml" if layout == "series" else "parallel_fuselage.toml"))
-        prob = om.Problem(reports=False)
-        comp = prob.model.add_subsystem("g", GeometryComp(config=config, n_stations=9), promotes=["*"])
+        comp = GeometryComp(**GeometryComp.case_options(config), n_stations=9)
+        prob = case_problem(config, comp, "g")
         prob.setup(force_alloc_complex=True)
         prob.set_val("first_stage:thrust_vac", 531e3)
         prob.set_val("upper_stage:thrust_vac", 39.8e3)

@@ -4,6 +4,8 @@ import openmdao.api as om
 import pytest
 from openmdao.utils.assert_utils import assert_check_partials
 
+from case_component import case_problem
+
 from tsto_mdo.constants import FT_TO_M, LB_TO_KG, PSF_TO_PA
 from tsto_mdo.physics import mass as m
 
@@ -104,9 +106,8 @@ def test_dry_mass_factor_scales_every_row():
     assert all(rows2[k] == pytest.approx(1.04 * rows1[k]) for k in rows1)
 
 
-def _mass_problem(comp, values):
-    prob = om.Problem(reports=False)
-    prob.model.add_subsystem("c", comp, promotes=["*"])
+def _mass_problem(comp, values, config):
+    prob = case_problem(config, comp)
     prob.setup(force_alloc_complex=True)
     for k, v in values.items():
         prob.set_val(k, v)
@@ -130,8 +131,8 @@ def test_partials_of_the_mass_components():
                "first_stage:vertical_tail_arm": 1.35})
     us = {f"upper_stage:{k}": v / 4 for k, v in tanks.items()}
     us.update({"upper_stage:thrust_vac": 39.8e3})
-    for comp, values in ((FirstStageMass(config=config), fs), (UpperStageMass(config=config), us),
-                         (TakeoffMass(), {})):
-        prob = _mass_problem(comp, values)
+    for comp, values in ((FirstStageMass(**FirstStageMass.case_options(config)), fs),
+                         (UpperStageMass(**UpperStageMass.case_options(config)), us), (TakeoffMass(), {})):
+        prob = _mass_problem(comp, values, config)
         data = prob.check_partials(method="fd", form="central", step=1e-6, step_calc="rel", out_stream=None)
         assert_check_partials(data, atol=1e-4, rtol=1e-4)

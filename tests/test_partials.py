@@ -78,9 +78,9 @@ CASES = BASELINE.parent
 # and the two-panel cranked wing: three designs, so a pair zero at one by coincidence shows
 SPARSITY_CASES = ("baseline.toml", "parallel_fuselage.toml", "alternative_wing.toml")
 SPARSITY_COMPONENTS = {"planform": lambda c: PlanformComp(n_panels=len(c.first_stage.wing.panels)),
-                       "geometry": lambda c: GeometryComp(config=c),
-                       "upper_stage_mass": lambda c: UpperStageMass(config=c),
-                       "mass_loop.first_stage_mass": lambda c: FirstStageMass(config=c)}
+                       "geometry": lambda c: GeometryComp(**GeometryComp.case_options(c)),
+                       "upper_stage_mass": lambda c: UpperStageMass(**UpperStageMass.case_options(c)),
+                       "mass_loop.first_stage_mass": lambda c: FirstStageMass(**FirstStageMass.case_options(c))}
 
 
 def _full_cs_jacobian(comp, h=1e-40):
@@ -135,8 +135,10 @@ def test_declared_partials_cover_the_full_jacobian(case, path):
         declared += int(mask.any())
         assert np.all(jac[~mask] == 0.0), (case, of, wrt, jac[~mask])
     assert declared < len(full)  # the pattern is sparse
+    # minimum_step: an input at 0 (the tail's trailing edge at the base) takes the step as
+    # absolute; OpenMDAO's own minimum (1e-12) is a roundoff-sized step there
     data = check_partials_declared(prob, comp, method="fd", form="central", step=1e-6, step_calc="rel_avg",
-                                   out_stream=None, compact_print=True)
+                                   minimum_step=1e-6, out_stream=None, compact_print=True)
     for (of, wrt), v in data["c"].items():
         mask = _declared_mask(comp, of, wrt, full[of, wrt].shape)
         if not mask.any():

@@ -821,24 +821,43 @@ def placement_problem(fs: FirstStage, length: float, *, packaged: bool = False,
     each surface's root leading edge, each fairing's forward end. ``wing``: the model's
     (position, root trailing edge minus position, exposed root LE ahead of the root trailing
     edge) [m], from the planform (None: not checked); ``tail_root_chord``: the model's value."""
-    fus = "first_stage.fuselage"
-    note = (" (its length from the packaging, Eq. 2.15)" if packaged else f" ({fus}.length_m)")
-    parts = []
-    if wing is not None:
-        ref = fs.fuselage.wing_position_reference
-        parts.append((f"{fus}.wing_position_to_base_m", wing[0],
-                      "wing's exposed root leading edge" + ("" if ref == "root_trailing_edge" else
-                                                            f" (placed by its {ref.replace('_', ' ')})"),
-                      wing[2], wing[1]))
     vt = fs.vertical_tail
-    parts.append(("first_stage.vertical_tail.root_te_to_base_m", vt.root_te_to_base_m,
-                  "vertical tail root leading edge", tail_root_chord or vt.root_chord_m, 0.0))
+    parts = [] if wing is None else [wing_placement_part(fs.fuselage.wing_position_reference, *wing)]
+    parts.append(tail_placement_part(vt.root_te_to_base_m, tail_root_chord or vt.root_chord_m))
+    return misplaced_part(parts + attached_placement_parts(fs), length, packaged)
+
+
+def wing_placement_part(reference: str, position: float, offset: float, extent: float) -> tuple:
+    """The wing's (key, value, part, extent, offset) of :func:`misplaced_part`: its exposed root
+    leading edge, placed by ``reference`` (``first_stage.fuselage.wing_position_reference``)."""
+    what = "wing's exposed root leading edge" + ("" if reference == "root_trailing_edge" else
+                                                 f" (placed by its {reference.replace('_', ' ')})")
+    return ("first_stage.fuselage.wing_position_to_base_m", position, what, extent, offset)
+
+
+def tail_placement_part(root_te_to_base: float, root_chord: float) -> tuple:
+    """The vertical tail's (key, value, part, extent, offset) of :func:`misplaced_part`."""
+    return ("first_stage.vertical_tail.root_te_to_base_m", root_te_to_base,
+            "vertical tail root leading edge", root_chord, 0.0)
+
+
+def attached_placement_parts(fs: FirstStage) -> list[tuple]:
+    """The (key, value, part, extent, offset) of each further surface and fairing of ``fs``."""
+    parts = []
     for i, sf in enumerate(fs.surfaces):
         parts.append((f"first_stage.surfaces[{i}].root_te_to_base_m", sf.root_te_to_base_m,
                       f"{sf.role.replace('_', ' ')} root leading edge", sf.root_chord_m, 0.0))
     for i, fr in enumerate(fs.fairings):
         parts.append((f"first_stage.fairings[{i}].aft_end_to_base_m", fr.aft_end_to_base_m,
                       f"fairing '{fr.name}' forward end", fr.length_m, 0.0))
+    return parts
+
+
+def misplaced_part(parts, length: float, packaged: bool = False) -> str | None:
+    """The sentence of the first of ``parts`` ((key, value, part, extent, offset), see
+    :func:`_place`) off a ``length`` m fuselage, None if all are on it; ``packaged``: the
+    length is the packaging's (Eq. 2.15), not the case's ``first_stage.fuselage.length_m``."""
+    note = (" (its length from the packaging, Eq. 2.15)" if packaged else " (first_stage.fuselage.length_m)")
     for key, value, what, extent, offset in parts:
         problem = _place(key, value, what, extent, offset, length, note)
         if problem:

@@ -4,13 +4,15 @@ from __future__ import annotations
 import numpy as np
 import openmdao.api as om
 
-from ..case import CaseConfig, Engine, Tanks, placement_problem
+from ..case import (CaseConfig, Engine, Tanks, attached_placement_parts, misplaced_part,
+                    tail_placement_part, wing_placement_part)
 from ..physics import geometry as geo
 from ..physics.planform import panel_stations as planform_panel_stations
 from ..physics.propellants import propellant_density
 from .case_io import add_case_input
 from .errors import VehicleAnalysisError
 
+STAGES = ("first_stage", "upper_stage")
 STAGE_OUTPUTS = (("fuel_volume", "m**3"), ("oxidizer_volume", "m**3"), ("fuel_tank_length", "m"),
                  ("oxidizer_tank_length", "m"), ("fuel_tank_diameter", "m"), ("oxidizer_tank_diameter", "m"),
                  ("engine_length", "m"))
@@ -47,9 +49,11 @@ def stage_densities(engine: Engine, tanks: Tanks) -> tuple[float, float]:
 class GeometryComp(om.ExplicitComponent):
     """Tanks, engines, stage lengths and fuselage outer shape, series or parallel layout.
 
-    When the case's ``upper_stage.diameter_m`` is 0 the upper-stage tanks are sized with
-    the fuselage diameter (thesis, series layout); the case's value is an option (0 switches
-    the sizing rule), and the output ``upper_stage:diameter`` is the diameter used.
+    Configuration: the case's switches and discrete choices are options (:meth:`case_options`
+    gives them from a case); every number a design may vary is an input named by its case key.
+    When the option ``upper_stage_diameter`` is 0 the upper-stage tanks are sized with the
+    fuselage diameter (thesis, series layout; 0 switches the sizing rule), and the output
+    ``upper_stage:diameter`` is the diameter used.
 
     Complex-step partials, declared for the pairs the physics couples (:meth:`dependencies`,
     one table); ``conditional_partials`` are the declared pairs that are zero on one side of
@@ -58,49 +62,68 @@ class GeometryComp(om.ExplicitComponent):
     """
 
     def initialize(self):
-        self.options.declare("config", types=CaseConfig)
         self.options.declare("n_stations", types=int, default=41, lower=5,
                              desc="stations of the fuselage area distribution")
+        self.options.declare("n_wing_panels", types=int, default=1, lower=1, desc="panels of the wing")
+        for st in STAGES:
+            self.options.declare(f"{st}_engine_count", types=int, default=1, lower=1,
+                                 desc=f"{st}.engine.count: engines sharing the thrust")
+            for tank in ("fuel", "oxidizer"):
+                self.options.declare(f"{st}_{tank}_density", types=float, lower=0.0, desc=(
+                    f"{tank} density [kg/m**3]: {st}.tanks.{tank}_density_kg_m3, or the propellant table's"))
+        self.options.declare("upper_stage_diameter", types=float, default=0.0, lower=0.0,
+                             desc="upper_stage.diameter_m [m]; 0: the fuselage diameter")
+        self.options.declare("layout", default="series", values=geo.LAYOUTS,
+                             desc="first_stage.fuselage.layout")
+        self.options.declare("own_length", types=bool, default=False,
+                             desc="first_stage.fuselage.length_m > 0: the case's length replaces the packaging's")
+        self.options.declare("boattail", types=bool, default=False,
+                             desc="first_stage.fuselage.boattail_length_m > 0: a boat-tail to base_diameter_m")
+        self.options.declare("wing_position_reference", default="root_trailing_edge",
+                             values=("root_trailing_edge", "mac_quarter_chord"),
+                             desc="first_stage.fuselage.wing_position_reference")
+        self.options.declare("attached_parts", types=tuple, default=(),
+                             desc="further surfaces' and fairings' (key, position [m], part, extent [m], "
+                                  "offset [m]) of tsto_mdo.case.attached_placement_parts")
+
+    @staticmethod
+    def case_options(config: CaseConfig) -> dict:
+        """The options of a case (the groups build the component with them)."""
+        fs, us = config.first_stage, config.upper_stage
+        out = {"n_wing_panels": len(fs.wing.panels), "upper_stage_diameter": float(us.diameter_m),
+               "layout": fs.fuselage.layout, "own_length": fs.fuselage.length_m > 0.0,
+               "boattail": fs.fuselage.boattail_length_m > 0.0,
+               "wing_position_reference": fs.fuselage.wing_position_reference,
+               "attached_parts": tuple(attached_placement_parts(fs))}
+        for st, cfg in (("first_stage", fs), ("upper_stage", us)):
+            out[f"{st}_engine_count"] = cfg.engine.count
+            out[f"{st}_fuel_density"], out[f"{st}_oxidizer_density"] = stage_densities(cfg.engine, cfg.tanks)
+        return out
 
     def setup(self):
-        c = self.options["config"]
-        fs, us = c.first_stage, c.upper_stage
-        self._rho = {"first_stage": stage_densities(fs.engine, fs.tanks),
-                     "upper_stage": stage_densities(us.engine, us.tanks)}
-        for st, cfg in (("first_stage", fs), ("upper_stage", us)):
-            add_case_input(self, f"{st}.propellant_mass_kg", cfg.propellant_mass_kg)
-            add_case_input(self, f"{st}.engine.mixture_ratio", cfg.engine.mixture_ratio, desc="O/F by mass")
+        o = self.options
+        for st in STAGES:
+            add_case_input(self, f"{st}.propellant_mass_kg", 1e4)
+            add_case_input(self, f"{st}.engine.mixture_ratio", 3.0, desc="O/F by mass")
             self.add_input(f"{st}:thrust_vac", 1e5, units="N", desc="all engines")
             for name, units in STAGE_OUTPUTS:
                 self.add_output(f"{st}:{name}", 1.0, units=units)
         self.add_output("upper_stage:length", 5.0, units="m", desc="Eq. 2.9")
         self.add_output("upper_stage:diameter", 2.0, units="m", desc="diameter its tanks are sized with")
-        add_case_input(self, "first_stage.fuselage.diameter_m", fs.fuselage.diameter_m)
+        add_case_input(self, "first_stage.fuselage.diameter_m", 2.4)
+        add_case_input(self, "first_stage.fuselage.nose_length_to_diameter", 1.4, desc="Eq. 2.16")
         # an existing airframe's length, and a boat-tail: inputs only when the case sets them
         # (0 switches the rule: the packaging's length, a flat base of the whole section)
-        self._length_override = fs.fuselage.length_m > 0.0
-        self._boattail = fs.fuselage.boattail_length_m > 0.0
-        if self._length_override:
-            add_case_input(self, "first_stage.fuselage.length_m", fs.fuselage.length_m)
-        if self._boattail:
+        if o["own_length"]:
+            add_case_input(self, "first_stage.fuselage.length_m", 15.0)
+        if o["boattail"]:
             for key in ("base_diameter_m", "boattail_length_m"):
-                add_case_input(self, "first_stage.fuselage." + key, getattr(fs.fuselage, key))
-        add_case_input(self, "upper_stage.payload_length_m", us.payload_length_m)
-        # the panels place the wing's exposed root (the placement check only: no output uses them)
-        n = len(fs.wing.panels)
-        for key, value in (("root_chord_m", 5.0), ("tip_chord_m", 1.5), ("span_m", 10.0), ("le_sweep_deg", 45.0)):
-            add_case_input(self, "first_stage.wing.panels[i]." + key, np.full(n, value))
-        self.add_input("first_stage:wing_root_chord", 5.0, units="m")
-        self.add_input("first_stage:wing_x_le_mac", 2.0, units="m")
-        self.add_input("first_stage:wing_mac", 4.0, units="m")
-        add_case_input(self, "first_stage.fuselage.wing_position_to_base_m", fs.fuselage.wing_position_to_base_m,
-                       desc="the case's wing reference point ahead of the fuselage base")
-        vt = fs.vertical_tail
-        for key in ("root_chord_m", "tip_chord_m", "span_m", "le_sweep_deg"):
-            add_case_input(self, "first_stage.vertical_tail." + key, getattr(vt, key))
+                add_case_input(self, "first_stage.fuselage." + key, 1.0)
+        add_case_input(self, "upper_stage.payload_length_m", 1.0)
+        self._add_placement_inputs()
         for name, units, desc in BODY_OUTPUTS:
             self.add_output(f"first_stage:fuselage_{name}", 1.0, units=units, desc=desc)
-        n = self.options["n_stations"]
+        n = o["n_stations"]
         self.add_output("first_stage:fuselage_x", np.linspace(0.0, 1.0, n), units="m", desc="stations from the nose")
         self.add_output("first_stage:fuselage_area_distribution", np.ones(n), units="m**2", desc="cross-section at x")
         self.add_output("first_stage:vertical_tail_arm", 1.0, units="m", desc="l_v of Eq. 2.31")
@@ -110,21 +133,41 @@ class GeometryComp(om.ExplicitComponent):
         for of, wrt in deps.items():
             self.declare_partials(of, wrt, method="cs")
 
+    def _add_placement_inputs(self):
+        """The wing's and the vertical tail's dimensions and positions (Eq. 2.31, the placement check)."""
+        # the panels place the wing's exposed root (the placement check only: no output uses them)
+        n = self.options["n_wing_panels"]
+        for key, value in (("root_chord_m", 5.0), ("tip_chord_m", 1.5), ("span_m", 10.0), ("le_sweep_deg", 45.0)):
+            add_case_input(self, "first_stage.wing.panels[i]." + key, np.full(n, value))
+        self.add_input("first_stage:wing_root_chord", 5.0, units="m")
+        self.add_input("first_stage:wing_x_le_mac", 2.0, units="m")
+        self.add_input("first_stage:wing_mac", 4.0, units="m")
+        add_case_input(self, "first_stage.fuselage.wing_position_to_base_m", 0.0,
+                       desc="the case's wing reference point ahead of the fuselage base")
+        for key, value in (("root_chord_m", 2.5), ("tip_chord_m", 1.0), ("span_m", 2.2), ("le_sweep_deg", 45.0),
+                           ("root_te_to_base_m", 0.0)):
+            add_case_input(self, "first_stage.vertical_tail." + key, value)
+
     def dependencies(self) -> tuple[dict[str, list[str]], set[tuple[str, str]]]:
         """Inputs each output depends on (tsto_mdo.physics.geometry), and the branch pairs.
 
         Conservative: a pair is listed when any branch of the relations couples it.
         """
-        c = self.options["config"]
-        fs, us = c.first_stage, c.upper_stage
+        deps, branch = self._stage_dependencies()
+        branch |= self._body_dependencies(deps)
+        deps.update(self._placement_dependencies())
+        return deps, branch
+
+    def _stage_dependencies(self):
+        """Tanks, engines and the upper stage's length (Eq. 2.9-2.14)."""
         d_fus = "first_stage:fuselage:diameter"
         # the upper stage's tanks use the fuselage diameter when the case gives none, else a constant
-        d_us = [d_fus] if us.diameter_m <= 0.0 else []
-        prop = {st: [f"{st}:propellant_mass", f"{st}:engine:mixture_ratio"] for st in ("first_stage", "upper_stage")}
+        d_us = [d_fus] if self.options["upper_stage_diameter"] <= 0.0 else []
+        prop = {st: [f"{st}:propellant_mass", f"{st}:engine:mixture_ratio"] for st in STAGES}
         diam = {"first_stage": [d_fus], "upper_stage": d_us}
         deps: dict[str, list[str]] = {}
         branch: set[tuple[str, str]] = set()
-        for st in ("first_stage", "upper_stage"):
+        for st in STAGES:
             for tank in ("fuel", "oxidizer"):
                 # Eq. 2.10-2.11: V = M / rho, M from the propellant mass and O/F
                 deps[f"{st}:{tank}_volume"] = prop[st]
@@ -141,98 +184,102 @@ class GeometryComp(om.ExplicitComponent):
         branch |= {("upper_stage:length", w) for w in d_us}  # both tanks spheres: no diameter
         if d_us:
             deps["upper_stage:diameter"] = d_us  # else a constant of the case: no partials
+        return deps, branch
+
+    def _body_dependencies(self, deps) -> set[tuple[str, str]]:
+        """The fuselage figures' entries of ``deps`` (added in place) and their branch pairs."""
+        o, fus = self.options, "first_stage:fuselage"
+        d_fus = fus + ":diameter"
         # cross-section (circle, or hull of the two circles), its equivalent diameter, the
         # nose (Eq. 2.16, l_nose/D of the equivalent diameter) and so the area distribution:
         # the fuselage diameter and the upper stage's (the fuselage's, or a constant)
         section = [d_fus]
-        for name in ("height", "equivalent_diameter", "nose_length", "section_area", "section_perimeter",
-                     "base_area", "area_distribution"):
-            deps[f"first_stage:fuselage_{name}"] = section
+        nose = section + [fus + ":nose_length_to_diameter"]
+        for name in ("height", "equivalent_diameter", "section_area", "section_perimeter", "base_area"):
+            deps[f"{fus}_{name}"] = section
+        for name in ("nose_length", "area_distribution"):
+            deps[f"{fus}_{name}"] = nose
         # Eq. 2.15 (series) or nose + max(tanks, upper stage) + engine (parallel); stations,
         # volume and wetted area from the length and the section
-        length = prop["first_stage"] + [d_fus, "first_stage:thrust_vac"] + [
-            w for w in deps["upper_stage:length"] if w != d_fus]
-        # an existing airframe's length (the case's override, when > 0) replaces the packaging's
-        override = ["first_stage:fuselage:length"] if fs.fuselage.length_m > 0.0 else []
-        boattail = ["first_stage:fuselage:base_diameter", "first_stage:fuselage:boattail_length"] \
-            if fs.fuselage.boattail_length_m > 0.0 else []
+        length = nose + ["first_stage:propellant_mass", "first_stage:engine:mixture_ratio",
+                         "first_stage:thrust_vac"] + [w for w in deps["upper_stage:length"] if w != d_fus]
+        # an existing airframe's length (the case's override) replaces the packaging's
+        override = [fus + ":length"] if o["own_length"] else []
+        boattail = [fus + ":base_diameter", fus + ":boattail_length"] if o["boattail"] else []
         if override:  # the packaging's length no longer sets the body
-            length = [w for w in length if w in section]
+            length = [w for w in length if w in nose]
+        branch = set()
         for name in ("length", "x", "volume", "wetted_area"):
-            deps[f"first_stage:fuselage_{name}"] = length + override
-            if fs.fuselage.layout == "parallel":  # the bay is the longer of the two
-                branch |= {(f"first_stage:fuselage_{name}", w) for w in length if w not in section
-                           and w != "first_stage:thrust_vac"}
-        # a boat-tail shapes the stations' areas, the volume, the wetted area and the base; the
-        # area distribution's stations move with the length
+            deps[f"{fus}_{name}"] = length + override
+            if o["layout"] == "parallel":  # the bay is the longer of the two
+                branch |= {(f"{fus}_{name}", w) for w in length if w not in nose and w != "first_stage:thrust_vac"}
+        # a boat-tail shapes the stations' areas, the volume, the wetted area and the base
         for name in ("x", "volume", "wetted_area", "area_distribution", "base_area"):
-            deps[f"first_stage:fuselage_{name}"] = deps[f"first_stage:fuselage_{name}"] + boattail
+            deps[f"{fus}_{name}"] = deps[f"{fus}_{name}"] + boattail
         if boattail:  # the boat-tail's stations move with the length
-            deps["first_stage:fuselage_boattail_length"] = ["first_stage:fuselage:boattail_length"]
-            deps["first_stage:fuselage_area_distribution"] += override + length
-            deps["first_stage:fuselage_base_area"] = boattail
+            deps[fus + "_boattail_length"] = [fus + ":boattail_length"]
+            deps[fus + "_area_distribution"] += override + [w for w in length if w not in nose]
+            deps[fus + "_base_area"] = boattail
+        return branch
+
+    def _placement_dependencies(self) -> dict[str, list[str]]:
+        """The wing's root trailing edge and the tail arm (Eq. 2.31)."""
         # wing placed by the case's point: the root TE itself, or the MAC quarter chord
         wing = ["first_stage:wing_root_chord", "first_stage:wing_x_le_mac", "first_stage:wing_mac"]
         pos = "first_stage:fuselage:wing_position_to_base"
-        mac_qc = fs.fuselage.wing_position_reference == "mac_quarter_chord"
-        deps["first_stage:fuselage_wing_root_te_to_base"] = [pos] + (wing if mac_qc else [])
+        mac_qc = self.options["wing_position_reference"] == "mac_quarter_chord"
         # Eq. 2.31 l_v: both quarter-chord points are placed from the fuselage base, so the
         # fuselage length cancels; with the MAC-quarter-chord rule the wing's point is the
         # case's position itself, so its chords and MAC cancel too
-        deps["first_stage:vertical_tail_arm"] = [pos] + ([] if mac_qc else wing) + [
-            "first_stage:vertical_tail:" + k for k in ("root_chord", "tip_chord", "span", "le_sweep")]
-        return deps, branch
+        return {"first_stage:fuselage_wing_root_te_to_base": [pos] + (wing if mac_qc else []),
+                "first_stage:vertical_tail_arm": [pos] + ([] if mac_qc else wing) + [
+                    "first_stage:vertical_tail:" + k
+                    for k in ("root_chord", "tip_chord", "span", "le_sweep", "root_te_to_base")]}
 
     def _evaluate(self, inputs):
-        c = self.options["config"]
-        fs, us = c.first_stage, c.upper_stage
-        d_fus = inputs["first_stage:fuselage:diameter"][0]
-        d_us = us.diameter_m if us.diameter_m > 0.0 else d_fus
-        split = {st: geo.propellant_split(inputs[f"{st}:propellant_mass"][0], inputs[f"{st}:engine:mixture_ratio"][0])
-                 for st in ("first_stage", "upper_stage")}
-        (rf1, ro1), (rf2, ro2) = self._rho["first_stage"], self._rho["upper_stage"]
+        o = self.options
+        x = lambda name: inputs[name][0]  # noqa: E731
+        d_fus = x("first_stage:fuselage:diameter")
+        d_us = o["upper_stage_diameter"] if o["upper_stage_diameter"] > 0.0 else d_fus
+        split = {st: geo.propellant_split(x(f"{st}:propellant_mass"), x(f"{st}:engine:mixture_ratio"))
+                 for st in STAGES}
         out = geo.vehicle_geometry(
             fs_fuel_mass=split["first_stage"][0], fs_oxidizer_mass=split["first_stage"][1],
-            fs_fuel_density=rf1, fs_oxidizer_density=ro1,
-            fs_thrust_vac_per_engine=inputs["first_stage:thrust_vac"][0] / fs.engine.count,
+            fs_fuel_density=o["first_stage_fuel_density"], fs_oxidizer_density=o["first_stage_oxidizer_density"],
+            fs_thrust_vac_per_engine=x("first_stage:thrust_vac") / o["first_stage_engine_count"],
             us_fuel_mass=split["upper_stage"][0], us_oxidizer_mass=split["upper_stage"][1],
-            us_fuel_density=rf2, us_oxidizer_density=ro2,
-            us_thrust_vac_per_engine=inputs["upper_stage:thrust_vac"][0] / us.engine.count,
-            fuselage_diameter=d_fus, upper_stage_diameter=d_us,
-            payload_length=inputs["upper_stage:payload_length"][0],
-            nose_length_to_diameter=fs.fuselage.nose_length_to_diameter, layout=fs.fuselage.layout)
-        if self._length_override:
-            out["length"] = inputs["first_stage:fuselage:length"][0] + 0.0 * out["length"]
-        boattail = inputs["first_stage:fuselage:boattail_length"][0] if self._boattail else 0.0
-        base_area = (0.25 * np.pi * inputs["first_stage:fuselage:base_diameter"][0] ** 2 if self._boattail
+            us_fuel_density=o["upper_stage_fuel_density"], us_oxidizer_density=o["upper_stage_oxidizer_density"],
+            us_thrust_vac_per_engine=x("upper_stage:thrust_vac") / o["upper_stage_engine_count"],
+            fuselage_diameter=d_fus, upper_stage_diameter=d_us, payload_length=x("upper_stage:payload_length"),
+            nose_length_to_diameter=x("first_stage:fuselage:nose_length_to_diameter"), layout=o["layout"])
+        if o["own_length"]:
+            out["length"] = x("first_stage:fuselage:length") + 0.0 * out["length"]
+        boattail = x("first_stage:fuselage:boattail_length") if o["boattail"] else 0.0
+        base_area = (0.25 * np.pi * x("first_stage:fuselage:base_diameter") ** 2 if o["boattail"]
                      else out["section_area"])
         out["base_area"] = base_area
         out["boattail_length"] = boattail
-        x, area, perim = geo.body_distribution(out["length"], out["nose_length"], out["section_area"],
-                                               out["section_perimeter"], self.options["n_stations"],
-                                               base_area, boattail)
-        volume, wetted = geo.body_integrals(x, area, perim)
-        te_to_base = geo.wing_root_te_to_base(fs.fuselage.wing_position_reference,
-                                              inputs["first_stage:fuselage:wing_position_to_base"][0],
-                                              inputs["first_stage:wing_root_chord"][0], inputs["first_stage:wing_x_le_mac"][0],
-                                              inputs["first_stage:wing_mac"][0])
-        arm = geo.wing_tail_arm(out["length"], inputs["first_stage:wing_root_chord"][0], inputs["first_stage:wing_x_le_mac"][0],
-                                inputs["first_stage:wing_mac"][0], inputs["first_stage:vertical_tail:root_chord"][0],
-                                inputs["first_stage:vertical_tail:tip_chord"][0], inputs["first_stage:vertical_tail:span"][0],
-                                inputs["first_stage:vertical_tail:le_sweep"][0] * (np.pi / 180.0),
-                                te_to_base, fs.vertical_tail.root_te_to_base_m)
-        return out, x, area, volume, wetted, arm, te_to_base
+        stations, area, perim = geo.body_distribution(out["length"], out["nose_length"], out["section_area"],
+                                                      out["section_perimeter"], o["n_stations"], base_area, boattail)
+        volume, wetted = geo.body_integrals(stations, area, perim)
+        wing = (x("first_stage:wing_root_chord"), x("first_stage:wing_x_le_mac"), x("first_stage:wing_mac"))
+        te_to_base = geo.wing_root_te_to_base(o["wing_position_reference"],
+                                              x("first_stage:fuselage:wing_position_to_base"), *wing)
+        vt = lambda k: x("first_stage:vertical_tail:" + k)  # noqa: E731
+        arm = geo.wing_tail_arm(out["length"], *wing, vt("root_chord"), vt("tip_chord"), vt("span"),
+                                vt("le_sweep") * (np.pi / 180.0), te_to_base, vt("root_te_to_base"))
+        return out, stations, area, volume, wetted, arm, te_to_base
 
     def compute(self, inputs, outputs):
         try:
             out, x, area, volume, wetted, arm, te_to_base = self._evaluate(inputs)
         except ValueError as exc:
             raise om.AnalysisError(f"geometry: {exc}") from None
-        for st in ("first_stage", "upper_stage"):
+        for st in STAGES:
             for name, _u in STAGE_OUTPUTS:
                 outputs[f"{st}:{name}"] = out[st][name]
         outputs["upper_stage:length"] = out["upper_stage"]["length"]
-        own = self.options["config"].upper_stage.diameter_m  # 0: the fuselage's
+        own = self.options["upper_stage_diameter"]  # 0: the fuselage's
         outputs["upper_stage:diameter"] = own if own > 0.0 else inputs["first_stage:fuselage:diameter"]
         for name in ("length", "height", "equivalent_diameter", "nose_length", "section_area", "section_perimeter"):
             outputs[f"first_stage:fuselage_{name}"] = out[name]
@@ -251,9 +298,8 @@ class GeometryComp(om.ExplicitComponent):
         outputs["first_stage:fuselage_wing_root_te_to_base"] = te_to_base
 
     def _check_placement(self, inputs, length: float, te_to_base: float, half_width: float) -> None:
-        """Wing, tails, surfaces and fairings on the fuselage just sized (case.placement_problem);
+        """Wing, tails, surfaces and fairings on the fuselage just sized (case.misplaced_part);
         the wing by its exposed root, where the panels leave the body's side."""
-        fs = self.options["config"].first_stage
         real = lambda name: np.real(inputs[name])  # noqa: E731
         p = "first_stage:wing:panels:"
         y, x_le, _c = planform_panel_stations(real(p + "root_chord"), real(p + "tip_chord"), real(p + "span"),
@@ -261,8 +307,10 @@ class GeometryComp(om.ExplicitComponent):
         position = float(real("first_stage:fuselage:wing_position_to_base")[0])
         root_chord = float(real("first_stage:wing_root_chord")[0])
         side_le = float(np.interp(min(half_width, y[-1]), y, x_le))  # aft of the theoretical root LE
-        problem = placement_problem(fs, float(length), packaged=not self._length_override,
-                                    wing=(position, float(te_to_base) - position, root_chord - side_le),
-                                    tail_root_chord=float(real("first_stage:vertical_tail:root_chord")[0]))
+        vt = lambda k: float(real("first_stage:vertical_tail:" + k)[0])  # noqa: E731
+        parts = [wing_placement_part(self.options["wing_position_reference"], position,
+                                     float(te_to_base) - position, root_chord - side_le),
+                 tail_placement_part(vt("root_te_to_base"), vt("root_chord")), *self.options["attached_parts"]]
+        problem = misplaced_part(parts, float(length), packaged=not self.options["own_length"])
         if problem:
             raise PlacementError(problem)

@@ -6,10 +6,12 @@ closes the sum; the ``Vehicle`` group converges the cycle with a nonlinear solve
 """
 from __future__ import annotations
 
+import typing
+
 import numpy as np
 import openmdao.api as om
 
-from ..case import CaseConfig
+from ..case import CaseConfig, Engine
 from ..physics import mass as phys
 from .case_io import add_case_input
 
@@ -17,25 +19,48 @@ _TANK_INPUTS = (("fuel_volume", "m**3"), ("oxidizer_volume", "m**3"), ("fuel_tan
                 ("fuel_tank_diameter", "m"), ("oxidizer_tank_length", "m"), ("oxidizer_tank_diameter", "m"))
 
 
-def _propulsion_kwargs(inputs, st, stage_cfg, diameter, length):
-    """Keyword arguments of the shared Table 2.1 rows from a component's inputs."""
-    e, t = stage_cfg.engine, stage_cfg.tanks
-    kw = {name: inputs[f"{st}:{name}"][0] for name, _u in _TANK_INPUTS}
-    kw.update(thrust_vac_per_engine=inputs[f"{st}:thrust_vac"][0] / e.count, engine_count=e.count,
-              chamber_pressure=inputs[f"{st}:engine:chamber_pressure"][0], fuel=e.fuel, oxidizer=e.oxidizer,
-              tank_pressure=t.tank_pressure_MPa * 1e6, pressurant_gas=t.pressurant_gas,
-              pressurant_temperature=t.pressurant_temperature_K, pressurant_pressure=t.pressurant_pressure_MPa * 1e6,
-              diameter=diameter, length=length)
+def _propulsion_kwargs(comp, inputs, st, diameter, length):
+    """Keyword arguments of the shared Table 2.1 rows from a component's options and inputs."""
+    o, x = comp.options, lambda name: inputs[f"{st}:{name}"][0]  # noqa: E731
+    kw = {name: x(name) for name, _u in _TANK_INPUTS}
+    kw.update(thrust_vac_per_engine=x("thrust_vac") / o["engine_count"], engine_count=o["engine_count"],
+              chamber_pressure=x("engine:chamber_pressure"), fuel=o["fuel"], oxidizer=o["oxidizer"],
+              tank_pressure=x("tanks:tank_pressure"), pressurant_gas=o["pressurant_gas"],
+              pressurant_temperature=x("tanks:pressurant_temperature_K"),
+              pressurant_pressure=x("tanks:pressurant_pressure"), diameter=diameter, length=length)
     return kw
 
 
-def _propulsion_dependencies(st, stage_cfg, diameter, length):
+def _declare_propulsion_options(comp, st):
+    """The stage's discrete choices (tsto_mdo.case.Engine, Tanks) as options."""
+    comp.options.declare("engine_count", types=int, default=1, lower=1, desc=f"{st}.engine.count")
+    comp.options.declare("fuel", default="RP-1", values=_choices(Engine, "fuel"),
+                         desc=f"{st}.engine.fuel (tank and insulation rows)")
+    comp.options.declare("oxidizer", default="H2O2", values=_choices(Engine, "oxidizer"),
+                         desc=f"{st}.engine.oxidizer (tank and insulation rows)")
+    comp.options.declare("pressurant_gas", default="helium", values=tuple(phys.PRESSURANT_GASES),
+                         desc=f"{st}.tanks.pressurant_gas (Eq. 2.22-2.23)")
+
+
+def _choices(section, field: str) -> tuple:
+    """The values a case key of Literal type allows (the loader's own list)."""
+    return typing.get_args(typing.get_type_hints(section)[field])
+
+
+def _propulsion_case_options(stage_cfg) -> dict:
+    e = stage_cfg.engine
+    return {"engine_count": e.count, "fuel": e.fuel, "oxidizer": e.oxidizer,
+            "pressurant_gas": stage_cfg.tanks.pressurant_gas}
+
+
+def _propulsion_dependencies(comp, st, diameter, length):
     """Inputs of each shared Table 2.1 row (tsto_mdo.physics.mass._propulsion_items), before
     the dry-mass factor; a row that is identically zero (no insulation) has none."""
-    e = stage_cfg.engine
+    o = comp.options
     thrust, pc = f"{st}:thrust_vac", f"{st}:engine:chamber_pressure"
+    pressurant = [f"{st}:tanks:{k}" for k in ("tank_pressure", "pressurant_temperature_K", "pressurant_pressure")]
     insulation = []  # Eq. 2.20: pi D L + pi D^2 of each insulated tank
-    for tank, propellant in (("fuel", e.fuel), ("oxidizer", e.oxidizer)):
+    for tank, propellant in (("fuel", o["fuel"]), ("oxidizer", o["oxidizer"])):
         if phys.INSULATION_COEFFICIENTS.get(propellant, 0.0) != 0.0:
             insulation += [f"{st}:{tank}_tank_length", f"{st}:{tank}_tank_diameter"]
     return {
@@ -45,7 +70,8 @@ def _propulsion_dependencies(st, stage_cfg, diameter, length):
         "oxidizer_tank": [f"{st}:oxidizer_volume"],
         "tank_thermal_protection": insulation,
         "intertank_structure": [f"{st}:fuel_tank_diameter", f"{st}:oxidizer_tank_diameter"],  # Eq. 2.21
-        "pressurant_tanks": [f"{st}:fuel_volume", f"{st}:oxidizer_volume"],  # Eq. 2.22-2.24, total volume
+        # Eq. 2.22-2.24: the total volume, the tank and storage pressures, the gas temperature
+        "pressurant_tanks": [f"{st}:fuel_volume", f"{st}:oxidizer_volume"] + pressurant,
         "valves": [thrust, pc],  # Eq. 2.25
         "avionics": [diameter, length],  # Eq. 2.26
         "electrical_power_system": [diameter, length],  # Eq. 2.27, of the avionics
@@ -68,36 +94,40 @@ def _declare_rows(comp, prefix, rows, all_rows, factor, dry, totals=()):
     return union
 
 
-def _add_propulsion_inputs(comp, st, stage_cfg):
+def _add_propulsion_inputs(comp, st):
     comp.add_input(f"{st}:thrust_vac", 1e5, units="N", desc="all engines")
-    add_case_input(comp, f"{st}.engine.chamber_pressure_MPa", stage_cfg.engine.chamber_pressure_MPa * 1e6,
-                   units="Pa")
+    add_case_input(comp, f"{st}.engine.chamber_pressure_MPa", 7e6, units="Pa")
+    add_case_input(comp, f"{st}.tanks.tank_pressure_MPa", 0.3e6, units="Pa", desc="Eq. 2.22")
+    add_case_input(comp, f"{st}.tanks.pressurant_temperature_K", 300.0, units="K", desc="Eq. 2.22-2.23")
+    add_case_input(comp, f"{st}.tanks.pressurant_pressure_MPa", 20e6, units="Pa", desc="storage, Eq. 2.22-2.23")
     for name, units in _TANK_INPUTS:
         comp.add_input(f"{st}:{name}", 1.0, units=units)
 
 
 class UpperStageMass(om.ExplicitComponent):
-    """Upper-stage dry mass by Table 2.1 rows (Eq. 2.17-2.28), total mass and propellant fraction."""
+    """Upper-stage dry mass by Table 2.1 rows (Eq. 2.17-2.28), total mass and propellant fraction.
+    The stage's discrete choices are options (:meth:`case_options`), its numbers inputs."""
 
     def initialize(self):
-        self.options.declare("config", types=CaseConfig)
+        _declare_propulsion_options(self, "upper_stage")
+
+    @staticmethod
+    def case_options(config: CaseConfig) -> dict:
+        return _propulsion_case_options(config.upper_stage)
 
     def setup(self):
-        c = self.options["config"]
-        us = c.upper_stage
-        _add_propulsion_inputs(self, "upper_stage", us)
+        _add_propulsion_inputs(self, "upper_stage")
         self.add_input("upper_stage:length", 5.0, units="m")
         self.add_input("upper_stage:diameter", 2.0, units="m")
-        add_case_input(self, "upper_stage.propellant_mass_kg", us.propellant_mass_kg)
-        add_case_input(self, "mission.payload_mass_kg", c.mission.payload_mass_kg)
-        add_case_input(self, "uncertainty.upper_stage_dry_mass", c.uncertainty.upper_stage_dry_mass,
-                       desc="dry-mass factor, section 4.4.1")
+        add_case_input(self, "upper_stage.propellant_mass_kg", 5000.0)
+        add_case_input(self, "mission.payload_mass_kg", 500.0)
+        add_case_input(self, "uncertainty.upper_stage_dry_mass", 1.0, desc="dry-mass factor, section 4.4.1")
         for row in phys.UPPER_STAGE_ROWS:
             self.add_output(f"upper_stage:mass_breakdown:{row}", 1.0, units="kg", ref=100.0)
         self.add_output("upper_stage:dry_mass", 300.0, units="kg", ref=100.0)
         self.add_output("upper_stage:total_mass", 6000.0, units="kg", ref=1e3, desc="dry + propellant + payload")
         self.add_output("upper_stage:propellant_mass_fraction", 0.9, desc="propellant / total")
-        rows = _propulsion_dependencies("upper_stage", us, "upper_stage:diameter", "upper_stage:length")
+        rows = _propulsion_dependencies(self, "upper_stage", "upper_stage:diameter", "upper_stage:length")
         rows["payload_adapter"] = ["mission:payload_mass"]  # Eq. 2.28
         extra = ["upper_stage:propellant_mass", "mission:payload_mass"]  # total = dry + propellant + payload
         _declare_rows(self, "upper_stage:mass_breakdown", rows, phys.UPPER_STAGE_ROWS, "uncertainty:upper_stage_dry_mass",
@@ -105,12 +135,11 @@ class UpperStageMass(om.ExplicitComponent):
                                                                ("upper_stage:propellant_mass_fraction", extra)))
 
     def compute(self, inputs, outputs):
-        us = self.options["config"].upper_stage
         try:
             rows, dry = phys.upper_stage_breakdown(
                 payload_mass=inputs["mission:payload_mass"][0],
                 dry_mass_factor=inputs["uncertainty:upper_stage_dry_mass"][0],
-                **_propulsion_kwargs(inputs, "upper_stage", us, inputs["upper_stage:diameter"][0],
+                **_propulsion_kwargs(self, inputs, "upper_stage", inputs["upper_stage:diameter"][0],
                                      inputs["upper_stage:length"][0]))
         except ValueError as exc:
             raise om.AnalysisError(f"upper-stage mass: {exc}") from None
@@ -123,15 +152,21 @@ class UpperStageMass(om.ExplicitComponent):
 
 
 class FirstStageMass(om.ExplicitComponent):
-    """First-stage dry mass by Table 2.1 rows (Eq. 2.17-2.32) for a given take-off mass."""
+    """First-stage dry mass by Table 2.1 rows (Eq. 2.17-2.32) for a given take-off mass.
+    The stage's discrete choices are options (:meth:`case_options`), its numbers inputs."""
 
     def initialize(self):
-        self.options.declare("config", types=CaseConfig)
+        _declare_propulsion_options(self, "first_stage")
+        self.options.declare("vertical_tail_count", types=int, default=1, lower=1,
+                             desc="first_stage.vertical_tail.count: identical fins (Eq. 2.31 per fin)")
+
+    @staticmethod
+    def case_options(config: CaseConfig) -> dict:
+        fs = config.first_stage
+        return {**_propulsion_case_options(fs), "vertical_tail_count": fs.vertical_tail.count}
 
     def setup(self):
-        c = self.options["config"]
-        fs = c.first_stage
-        _add_propulsion_inputs(self, "first_stage", fs)
+        _add_propulsion_inputs(self, "first_stage")
         self.add_input("first_stage:total_mass", 4e4, units="kg", desc="take-off mass W_TO")
         self.add_input("upper_stage:total_mass", 6e3, units="kg", desc="payload of the first stage")
         self.add_input("first_stage:fuselage_length", 15.0, units="m")
@@ -143,17 +178,15 @@ class FirstStageMass(om.ExplicitComponent):
         for name, units in (("area", "m**2"), ("aspect_ratio", None), ("taper_ratio", None),
                             ("quarter_chord_sweep", "rad"), ("arm", "m")):
             self.add_input(f"first_stage:vertical_tail_{name}", 1.0, units=units)
-        s = fs.structure
-        add_case_input(self, "first_stage.structure.ultimate_load_factor", s.ultimate_load_factor)
-        add_case_input(self, "first_stage.structure.dive_dynamic_pressure_kPa", s.dive_dynamic_pressure_kPa * 1e3,
-                       units="Pa")
-        add_case_input(self, "first_stage.structure.max_mach_sea_level", s.max_mach_sea_level)
-        add_case_input(self, "uncertainty.first_stage_dry_mass", c.uncertainty.first_stage_dry_mass,
-                       desc="dry-mass factor, section 4.4.1")
+        add_case_input(self, "first_stage.vertical_tail.rudder_to_tail_area", 0.2, desc="S_r / S_v, Eq. 2.31")
+        add_case_input(self, "first_stage.structure.ultimate_load_factor", 4.5)
+        add_case_input(self, "first_stage.structure.dive_dynamic_pressure_kPa", 50e3, units="Pa")
+        add_case_input(self, "first_stage.structure.max_mach_sea_level", 1.0)
+        add_case_input(self, "uncertainty.first_stage_dry_mass", 1.0, desc="dry-mass factor, section 4.4.1")
         for row in phys.FIRST_STAGE_ROWS:
             self.add_output(f"first_stage:mass_breakdown:{row}", 100.0, units="kg", ref=1e3)
         self.add_output("first_stage:dry_mass", 7000.0, units="kg", ref=1e3)
-        rows = _propulsion_dependencies("first_stage", fs, "first_stage:fuselage_equivalent_diameter",
+        rows = _propulsion_dependencies(self, "first_stage", "first_stage:fuselage_equivalent_diameter",
                                         "first_stage:fuselage_length")
         w_to, n_ult = "first_stage:total_mass", "first_stage:structure:ultimate_load_factor"
         rows.update({
@@ -164,8 +197,9 @@ class FirstStageMass(om.ExplicitComponent):
             # Eq. 2.29: W_TO, n_ult, t/c, LE sweep, taper, AR, S
             "wing": [w_to, n_ult] + [f"first_stage:wing_{k}" for k in ("thickness_to_chord", "le_sweep",
                                                                        "taper_ratio", "aspect_ratio", "area")],
-            # Eq. 2.31: W_TO, n_ult, S_v, M_max, l_v, AR_v, taper_v, c/4 sweep_v (rudder ratio: case)
-            "vertical_tail": [w_to, n_ult, "first_stage:structure:max_mach_sea_level"] + [
+            # Eq. 2.31: W_TO, n_ult, S_v, M_max, S_r/S_v, l_v, AR_v, taper_v, c/4 sweep_v
+            "vertical_tail": [w_to, n_ult, "first_stage:structure:max_mach_sea_level",
+                              "first_stage:vertical_tail:rudder_to_tail_area"] + [
                 f"first_stage:vertical_tail_{k}" for k in ("area", "arm", "aspect_ratio", "taper_ratio",
                                                            "quarter_chord_sweep")],
             "landing_gear": [w_to],  # Eq. 2.32
@@ -174,7 +208,6 @@ class FirstStageMass(om.ExplicitComponent):
                       "first_stage:dry_mass")
 
     def compute(self, inputs, outputs):
-        fs = self.options["config"].first_stage
         v = lambda name: inputs[name][0]  # noqa: E731
         try:
             rows, dry = phys.first_stage_breakdown(
@@ -185,14 +218,14 @@ class FirstStageMass(om.ExplicitComponent):
                                "taper_ratio": v("first_stage:vertical_tail_taper_ratio"),
                                "quarter_chord_sweep": v("first_stage:vertical_tail_quarter_chord_sweep"),
                                "tail_arm": v("first_stage:vertical_tail_arm"),
-                               "rudder_to_tail_area": fs.vertical_tail.rudder_to_tail_area,
-                               "count": fs.vertical_tail.count},
+                               "rudder_to_tail_area": v("first_stage:vertical_tail:rudder_to_tail_area"),
+                               "count": self.options["vertical_tail_count"]},
                 fuselage_height=v("first_stage:fuselage_height"),
                 ultimate_load_factor=v("first_stage:structure:ultimate_load_factor"),
                 dive_dynamic_pressure=v("first_stage:structure:dive_dynamic_pressure"),
                 max_mach_sea_level=v("first_stage:structure:max_mach_sea_level"),
                 dry_mass_factor=v("uncertainty:first_stage_dry_mass"),
-                **_propulsion_kwargs(inputs, "first_stage", fs, v("first_stage:fuselage_equivalent_diameter"),
+                **_propulsion_kwargs(self, inputs, "first_stage", v("first_stage:fuselage_equivalent_diameter"),
                                      v("first_stage:fuselage_length")))
         except ValueError as exc:
             raise om.AnalysisError(f"first-stage mass: {exc}") from None

@@ -48,10 +48,10 @@ class Vehicle(om.Group):
             engine = getattr(c, st).engine
             self.add_subsystem(f"{st}_propulsion", PropulsionComp(engine=engine, stage=st), promotes=["*"])
         self.add_subsystem("planform", PlanformComp(n_panels=len(c.first_stage.wing.panels)), promotes=["*"])
-        self.add_subsystem("geometry", GeometryComp(config=c), promotes=["*"])
-        self.add_subsystem("upper_stage_mass", UpperStageMass(config=c), promotes=["*"])
+        self.add_subsystem("geometry", GeometryComp(**GeometryComp.case_options(c)), promotes=["*"])
+        self.add_subsystem("upper_stage_mass", UpperStageMass(**UpperStageMass.case_options(c)), promotes=["*"])
         loop = self.add_subsystem("mass_loop", MassLoop(), promotes=["*"])
-        loop.add_subsystem("first_stage_mass", FirstStageMass(config=c), promotes=["*"])
+        loop.add_subsystem("first_stage_mass", FirstStageMass(**FirstStageMass.case_options(c)), promotes=["*"])
         # first guess of the loop: dry mass ~ 20 % of propellant (Table 4.1: 6998 / 30000 kg)
         guess = 1.2 * c.first_stage.propellant_mass_kg + 1.1 * c.upper_stage.propellant_mass_kg \
             + c.mission.payload_mass_kg
