@@ -3,7 +3,6 @@ uncertainty factors, and the parallel-fuselage effect on CD0 (section 5.2)."""
 from pathlib import Path
 
 import numpy as np
-import openmdao.api as om
 import pytest
 
 from case_component import case_problem
@@ -125,9 +124,7 @@ def test_parallel_fuselage_changes_supersonic_cd0_more(baseline):
 def test_aerodynamics_component_matches_builder_and_fd_partial(baseline):
     from tsto_mdo.components.aero import Aerodynamics
     config, body, t = baseline
-    prob = om.Problem()
-    prob.model.add_subsystem("aero", Aerodynamics(config_aero=config.aero, uncertainty=config.uncertainty),
-                             promotes=["*"])
+    prob = case_problem(config, Aerodynamics(**Aerodynamics.case_options(config)), "aero")
     prob.setup()
     prob.set_val("first_stage:fuselage_length", body.length, units="m")
     prob.set_val("first_stage:fuselage_nose_length", body.nose_length, units="m")

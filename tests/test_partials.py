@@ -3,14 +3,13 @@ the aerodynamics (finite differences inside, checked against central differences
 another step), OpenAeroStruct's ``run_test`` pattern: check_partials plus an assertion."""
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 
 import numpy as np
 import openmdao.api as om
 
 from tsto_mdo.case import load_case
-from tsto_mdo.components.aero import Aerodynamics
+from tsto_mdo.components.aero import TABLE_SETTINGS, Aerodynamics
 from tsto_mdo.components.planform import PlanformComp
 from partials_check import check_partials_declared
 
@@ -20,10 +19,11 @@ BASELINE = Path(__file__).resolve().parents[1] / "cases" / "baseline.toml"
 def test_aerodynamics_partials():
     c = load_case(BASELINE)
     # a coarse grid keeps the check small (each column is a table build)
-    aero = dataclasses.replace(c.aero, alpha_min_deg=0.0, alpha_max_deg=20.0, alpha_step_deg=5.0,
-                               mach_subsonic=(0.3, 0.9), mach_supersonic=(1.5, 5.0, 20.0))
+    grid = {"alpha_min_deg": 0.0, "alpha_max_deg": 20.0, "alpha_step_deg": 5.0,
+            "mach_subsonic": (0.3, 0.9), "mach_supersonic": (1.5, 5.0, 20.0)}
     prob = om.Problem(reports=False)
-    prob.model.add_subsystem("aero", Aerodynamics(config_aero=aero, uncertainty=c.uncertainty), promotes=["*"])
+    settings = {name: getattr(c.aero, name) for name, _kw in TABLE_SETTINGS}  # the baseline's [aero]
+    prob.model.add_subsystem("aero", Aerodynamics(**{**settings, **grid}), promotes=["*"])
     prob.setup(force_alloc_complex=False)
     prob.set_val("first_stage:fuselage_wing_root_te_to_base", 0.4, units="m")  # a placed wing: the offset has a partial
     # inside the domain of the inputs bounded below by 0 (a central difference at the bound

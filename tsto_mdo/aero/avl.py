@@ -322,79 +322,108 @@ def build_input_dict(geom: AeroGeometry, mesh: AVLMesh = AVLMesh(), mach: float 
     """
     validate_geometry(geom)
     pf = geom.planform
-    r_side = 0.5 * geom.body.diameter if fuselage else 0.0
     x0 = geom.wing_apex_x  # theoretical root LE
-    if fuselage:
-        ex = exposed_wing(geom.root_chords, geom.tip_chords, geom.spans, geom.le_sweeps, r_side)
-        wy, wx, wc, wing_area = ex.y, x0 + ex.x_le, ex.chord, ex.total_area
-    else:
-        pf_y, pf_x, pf_c = (np.asarray(v) for v in (pf.y_stations, pf.x_le_stations, pf.chord_stations))
-        wy, wx, wc, wing_area = pf_y, x0 + pf_x, pf_c, pf.area
+    wy, wx, wc, wing_area = _wing_sections(geom, fuselage)
     widths = np.diff(wy)
     # spanwise vortices per panel in proportion to its width (at least 1 each)
     nspans = np.maximum(1, np.round(mesh.wing_spanwise * widths / widths.sum())).astype(np.int32)
-
-    def surface(y, x, c, nchord, nsp, sspace, **extra):
-        n = y.size
-        return {"num_sections": n, "num_controls": [0] * n, "num_design_vars": [0] * n,
-                "xles": np.asarray(x, float), "yles": np.asarray(y, float), "zles": np.zeros(n),
-                "chords": np.asarray(c, float), "aincs": np.zeros(n),
-                "nchordwise": int(nchord), "cspace": 1.0,  # cosine chordwise
-                # explicit vortices per section interval: with surface-level spacing AVL
-                # STOPs the process when an interval gets none; with no spacing at all
-                # optvl 2.5.0 silently builds zero strips
-                "nspans": np.append(nsp, 0).astype(np.int32),
-                "sspaces": np.full(n, float(sspace)), "use surface spacing": False,
-                "component": 1, **extra}  # wing and plate: one component, one lifting surface
-
     mirror = {} if not vertical_tail else {"yduplicate": 0.0}
-    surfaces = {"wing": surface(wy, wx, wc, mesh.wing_chordwise, nspans, 1.0, **mirror)}
-    n_strips = int(nspans.sum())
-    n_vort = n_strips * mesh.wing_chordwise
-    area = 0.5 * wing_area
-    if fuselage:
-        yb, xb, cb = _body_plate_sections(geom, mesh.body_sections, wx[0])
-        nspans_b = np.maximum(1, np.round(mesh.body_spanwise * np.diff(yb) / yb[-1])).astype(np.int32)
-        surfaces["fuselage"] = surface(yb, xb, cb, mesh.body_chordwise, nspans_b, 0.0, **mirror)
-        n_strips += int(nspans_b.sum())
-        n_vort += int(nspans_b.sum()) * mesh.body_chordwise
-        area += float(np.sum(np.diff(yb) * 0.5 * (cb[:-1] + cb[1:])))
+    surfaces = {"wing": _avl_surface(wy, wx, wc, mesh.wing_chordwise, nspans, 1.0, **mirror)}
+    counts = {"strips": int(nspans.sum()), "vortices": int(nspans.sum()) * mesh.wing_chordwise,
+              "area": 0.5 * wing_area}
     # trailing legs of the wing (cosine strips per panel) and of the plate (uniform strips)
     legs = [wy[j] + (wy[j + 1] - wy[j]) * 0.5 * (1 - np.cos(np.pi * np.arange(n + 1) / n))
             for j, n in enumerate(nspans)]
     if fuselage:
-        legs += [yb[j] + (yb[j + 1] - yb[j]) * np.arange(n + 1) / n for j, n in enumerate(nspans_b)]
+        legs += _add_body_plate(geom, mesh, wx[0], surfaces, counts, mirror)
     legs = np.unique(np.concatenate(legs))
-    wing_semi_span = float(wy[-1] - wy[0])
+    _add_further_surfaces(geom, mesh, float(wy[-1] - wy[0]), legs, surfaces, counts, mirror)
+    if vertical_tail:
+        counts = {k: 2 * v for k, v in counts.items()}
+        if geom.vertical_tail.count == 1:  # the centreline fin (a pair is already in the lattice)
+            _add_centreline_fin(geom, mesh, surfaces, counts)
+    _check_surfaces(surfaces)
+    d = {"title": "tsto_mdo", "mach": float(mach), "iysym": 0 if vertical_tail else 1,
+         "izsym": 0, "zsym": 0.0, "Sref": geom.s_ref, "Cref": geom.c_ref, "Bref": geom.b_ref,
+         "XYZref": np.array([x0 + pf.x_le_mac + 0.25 * pf.mac, 0.0, 0.0]), "CDp": 0.0,
+         "surfaces": surfaces, "bodies": {}}
+    return d, {"strips": counts["strips"], "vortices": counts["vortices"], "area": counts["area"]}
+
+
+def _avl_surface(y, x, c, nchord, nsp, sspace, **extra) -> dict:
+    """One optvl surface of sections at (x, y) [m] of chords ``c``, ``nsp`` vortices per interval."""
+    n = y.size
+    return {"num_sections": n, "num_controls": [0] * n, "num_design_vars": [0] * n,
+            "xles": np.asarray(x, float), "yles": np.asarray(y, float), "zles": np.zeros(n),
+            "chords": np.asarray(c, float), "aincs": np.zeros(n),
+            "nchordwise": int(nchord), "cspace": 1.0,  # cosine chordwise
+            # explicit vortices per section interval: with surface-level spacing AVL
+            # STOPs the process when an interval gets none; with no spacing at all
+            # optvl 2.5.0 silently builds zero strips
+            "nspans": np.append(nsp, 0).astype(np.int32),
+            "sspaces": np.full(n, float(sspace)), "use surface spacing": False,
+            "component": 1, **extra}  # wing and plate: one component, one lifting surface
+
+
+def _wing_sections(geom: AeroGeometry, fuselage: bool):
+    """Wing sections (y, x_le from the nose, chord) [m] and the wing's area [m^2]: the exposed
+    wing outside the fuselage side, or the whole planform through the centreline."""
+    x0 = geom.wing_apex_x
+    if fuselage:
+        ex = exposed_wing(geom.root_chords, geom.tip_chords, geom.spans, geom.le_sweeps, 0.5 * geom.body.diameter)
+        return ex.y, x0 + ex.x_le, ex.chord, ex.total_area
+    pf = geom.planform
+    pf_y, pf_x, pf_c = (np.asarray(v) for v in (pf.y_stations, pf.x_le_stations, pf.chord_stations))
+    return pf_y, x0 + pf_x, pf_c, pf.area
+
+
+def _add_body_plate(geom, mesh: AVLMesh, x_wing_root, surfaces, counts, mirror) -> list:
+    """The fuselage plate inside the wing root, added to ``surfaces`` and ``counts``; returns
+    its trailing legs (uniform strips)."""
+    yb, xb, cb = _body_plate_sections(geom, mesh.body_sections, x_wing_root)
+    nspans_b = np.maximum(1, np.round(mesh.body_spanwise * np.diff(yb) / yb[-1])).astype(np.int32)
+    surfaces["fuselage"] = _avl_surface(yb, xb, cb, mesh.body_chordwise, nspans_b, 0.0, **mirror)
+    counts["strips"] += int(nspans_b.sum())
+    counts["vortices"] += int(nspans_b.sum()) * mesh.body_chordwise
+    counts["area"] += float(np.sum(np.diff(yb) * 0.5 * (cb[:-1] + cb[1:])))
+    return [yb[j] + (yb[j + 1] - yb[j]) * np.arange(n + 1) / n for j, n in enumerate(nspans_b)]
+
+
+def _add_further_surfaces(geom, mesh: AVLMesh, wing_semi_span, legs, surfaces, counts, mirror) -> None:
+    """The tails, canards and fin pairs of :func:`surface_layout`, their strips on the wing's legs."""
     for lay in surface_layout(geom):
         t = surface_stations(lay, surface_spanwise(mesh, lay.semi_span, wing_semi_span), legs)
         pts = lay.root_le + t[:, None] * (lay.tip_le - lay.root_le)
-        surf = surface(pts[:, 1], pts[:, 0], lay.root_chord + t * (lay.tip_chord - lay.root_chord),
-                       mesh.wing_chordwise, np.ones(t.size - 1), 0.0, **mirror)
+        surf = _avl_surface(pts[:, 1], pts[:, 0], lay.root_chord + t * (lay.tip_chord - lay.root_chord),
+                            mesh.wing_chordwise, np.ones(t.size - 1), 0.0, **mirror)
         surf["zles"] = pts[:, 2]
         if lay.surface.role == "canard":  # the wing in its legs: AVL's finite core (docstring)
             surf["component"] = 2 + len(surfaces)
         surfaces[lay.name] = surf
-        n_strips += t.size - 1
-        n_vort += (t.size - 1) * mesh.wing_chordwise
-        area += lay.area
-    if vertical_tail:
-        n_strips, n_vort, area = 2 * n_strips, 2 * n_vort, 2 * area
-        vt = geom.vertical_tail
-        if vt.count == 1:  # the centreline fin (a pair is already in the lattice)
-            z0 = 0.5 * geom.body.diameter
-            xt = geom.body.length - vt.root_te_to_base - vt.root_chord
-            tail = surface(np.array([0.0, vt.span]),
-                           np.array([xt, xt + vt.span * np.tan(vt.le_sweep)]),
-                           np.array([vt.root_chord, vt.tip_chord]),
-                           mesh.wing_chordwise, np.array([max(2, mesh.wing_spanwise // 3)]), 1.0)
-            # a vertical surface: sections stacked in z
-            tail["zles"], tail["yles"] = tail["yles"] + z0, np.zeros(2)
-            surfaces["vtail"] = tail
-            n_strips += int(max(2, mesh.wing_spanwise // 3))
-            n_vort += int(max(2, mesh.wing_spanwise // 3)) * mesh.wing_chordwise
-            area += 0.5 * (vt.root_chord + vt.tip_chord) * vt.span
-    for name, surf in surfaces.items():  # AVL STOPs the whole process on these: refuse here
+        counts["strips"] += t.size - 1
+        counts["vortices"] += (t.size - 1) * mesh.wing_chordwise
+        counts["area"] += lay.area
+
+
+def _add_centreline_fin(geom, mesh: AVLMesh, surfaces, counts) -> None:
+    """A single fin on the fuselage top (the full model's check), its root TE placed from the base."""
+    vt = geom.vertical_tail
+    z0 = 0.5 * geom.body.diameter
+    xt = geom.body.length - vt.root_te_to_base - vt.root_chord
+    n_span = max(2, mesh.wing_spanwise // 3)
+    tail = _avl_surface(np.array([0.0, vt.span]), np.array([xt, xt + vt.span * np.tan(vt.le_sweep)]),
+                        np.array([vt.root_chord, vt.tip_chord]), mesh.wing_chordwise, np.array([n_span]), 1.0)
+    # a vertical surface: sections stacked in z
+    tail["zles"], tail["yles"] = tail["yles"] + z0, np.zeros(2)
+    surfaces["vtail"] = tail
+    counts["strips"] += int(n_span)
+    counts["vortices"] += int(n_span) * mesh.wing_chordwise
+    counts["area"] += 0.5 * (vt.root_chord + vt.tip_chord) * vt.span
+
+
+def _check_surfaces(surfaces) -> None:
+    """AVL STOPs the whole process on these: refuse them here."""
+    for name, surf in surfaces.items():
         # distance along the surface from its first section (y and z: fins stand in z)
         stations = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(surf["yles"]), np.diff(surf["zles"])))])
         if np.any(surf["nspans"][:-1] < 1) or np.any(surf["chords"] <= 0) \
@@ -403,11 +432,6 @@ def build_input_dict(geom: AeroGeometry, mesh: AVLMesh = AVLMesh(), mach: float 
                              f" chords > 0 and >= 1 spanwise vortex per interval: got y "
                              f"{surf['yles']}, z {surf['zles']}, chords {surf['chords']}, vortices "
                              f"{surf['nspans']}")
-    d = {"title": "tsto_mdo", "mach": float(mach), "iysym": 0 if vertical_tail else 1,
-         "izsym": 0, "zsym": 0.0, "Sref": geom.s_ref, "Cref": geom.c_ref, "Bref": geom.b_ref,
-         "XYZref": np.array([x0 + pf.x_le_mac + 0.25 * pf.mac, 0.0, 0.0]), "CDp": 0.0,
-         "surfaces": surfaces, "bodies": {}}
-    return d, {"strips": n_strips, "vortices": n_vort, "area": area}
 
 
 def surface_spanwise(mesh: AVLMesh, semi_span: float, wing_semi_span: float) -> int:

@@ -236,6 +236,29 @@ def zero_lift_drag(geom: AeroGeometry, mach, reynolds_per_m, *, roughness_m: flo
     ``wave_drag_area``/``wave_drag_mach_hold``: the case's wave-drag options ("raymer": Raymer
     Eq. 12.44-12.45; "mean"/"max": thesis Eq. 2.48).
     """
+    m, re, f_exc = _checked_conditions(geom, mach, reynolds_per_m, excrescence_fraction)
+    s_ref = geom.s_ref
+    parts: dict[str, np.ndarray] = {}  # in the order of their sum (the total's rounding)
+    profile = _friction_parts(geom, m, re, s_ref, roughness_m, f_exc, parts)
+    info: dict = {"base_area": {}, "cd_base0": {}}
+    _base_parts(geom, m, profile, powered, nozzle_exit_area, include_base_drag, parts, info)
+    wave_info = _wave_parts(geom, m, drag_divergence_mach, mach_dd_max, wave_drag_area, wave_drag_mach_hold, parts)
+    # bluntness: round leading edges and a blunt nose cap (stagnation drag, modified Newtonian)
+    blunt = _bluntness_drag_areas(geom, m)
+    parts["bluntness"] = sum(blunt.values()) / s_ref
+    info["bluntness"] = {k: v / s_ref for k, v in blunt.items()}
+
+    total = sum(parts.values())
+    info.update(wave_info)
+    info.update({"excrescence_fraction": f_exc, "powered": powered, "nozzle_exit_area": nozzle_exit_area})
+    if not np.all(np.isfinite(total)):
+        raise FloatingPointError("zero-lift drag build-up is not finite")  # a bug, not an input error
+    return ZeroLiftDrag(mach=m, total=total, parts=parts, s_ref=s_ref, info=info)
+
+
+def _checked_conditions(geom: AeroGeometry, mach, reynolds_per_m, excrescence_fraction):
+    """The Mach grid (nM,), the unit Reynolds numbers on it and the excrescence fraction,
+    each refused with a ValueError outside its domain."""
     m = np.atleast_1d(np.asarray(mach, float))
     if m.ndim != 1 or np.any(~np.isfinite(m)) or np.any(m <= 0.0):
         raise ValueError(f"Mach grid must be 1-D, finite and > 0, got {m}")
@@ -245,15 +268,14 @@ def zero_lift_drag(geom: AeroGeometry, mach, reynolds_per_m, *, roughness_m: flo
     f_exc = geom.excrescence_fraction if excrescence_fraction is None else excrescence_fraction
     if not (np.isfinite(f_exc) and 0.0 <= f_exc <= 1.0):
         raise ValueError(f"excrescence fraction = {f_exc}: allowed [0, 1]")
-    s_ref = geom.s_ref
-    pf = geom.planform
-    body = geom.body
-    parts: dict[str, np.ndarray] = {}
-    zeros = np.zeros_like(m)
+    return m, re, f_exc
 
-    # friction and form, per wetted component
-    form = zeros.copy()
-    profile = {}  # friction + form per component (the forebody drag of its base)
+
+def _friction_parts(geom: AeroGeometry, m, re, s_ref, roughness_m, f_exc, parts) -> dict:
+    """Friction per wetted component, form and interference, excrescences: added to ``parts``;
+    returns friction + form per component (the forebody drag of its base)."""
+    form = np.zeros_like(m)
+    profile = {}
     for c in _wetted_components(geom, m):
         f, x = _friction_and_form(c, m, re, s_ref, roughness_m)
         parts[f"friction:{c.name}"] = f
@@ -261,9 +283,13 @@ def zero_lift_drag(geom: AeroGeometry, mach, reynolds_per_m, *, roughness_m: flo
         profile[c.name] = f + x
     parts["form_interference"] = form
     parts["excrescence"] = f_exc * sum(profile.values())
+    return profile
 
-    # bases
-    info: dict = {"base_area": {}, "cd_base0": {}}
+
+def _base_parts(geom: AeroGeometry, m, profile, powered, nozzle_exit_area, include_base_drag, parts, info):
+    """Every base's drag (fuselage, blunt surface trailing edges, fairings) added to ``parts``,
+    its area and zero-Mach coefficient to ``info``."""
+    s_ref, body = geom.s_ref, geom.body
     frontal = 0.25 * np.pi * body.diameter**2
     a_fus = bd.powered_base_area(body.base_area, nozzle_exit_area) if powered else body.base_area
     cd_fb = np.clip(profile["fuselage"] * s_ref / frontal, *HOERNER_3D_FOREBODY_RANGE)
@@ -283,12 +309,17 @@ def zero_lift_drag(geom: AeroGeometry, mach, reynolds_per_m, *, roughness_m: flo
             c0 = bd.hoerner_base_drag_coefficient(cd_fb, ratio)
             bases[name] = (bd.base_drag_coefficient_3d(m, c0), f.base_area * f.count, c0)
     for name, (cdb, area, c0) in bases.items():
-        parts[f"base:{name}"] = cdb * area / s_ref if include_base_drag else zeros.copy()
+        parts[f"base:{name}"] = cdb * area / s_ref if include_base_drag else np.zeros_like(m)
         info["base_area"][name] = area
         info["cd_base0"][name] = c0
 
-    # transonic drag rise and supersonic wave drag
-    x, area = vehicle_area_distribution(body, geom, wing_apex_x=geom.wing_apex_x)
+
+def _wave_parts(geom: AeroGeometry, m, drag_divergence_mach, mach_dd_max, wave_drag_area, wave_drag_mach_hold,
+                parts) -> dict:
+    """Transonic drag rise and supersonic wave drag of the vehicle's area distribution, added to
+    ``parts``; returns the figures of ``info`` (drag-divergence Mach, area-rule inputs)."""
+    s_ref, pf = geom.s_ref, geom.planform
+    x, area = vehicle_area_distribution(geom.body, geom, wing_apex_x=geom.wing_apex_x)
     a_l, v_r, a_max, length = area_rule_inputs(x, area, wave_drag_area)
     m_dd = (float(korn_drag_divergence_mach(pf.thickness_to_chord, pf.quarter_chord_sweep))
             if drag_divergence_mach is None else float(drag_divergence_mach))
@@ -303,16 +334,5 @@ def zero_lift_drag(geom: AeroGeometry, mach, reynolds_per_m, *, roughness_m: flo
     above = m >= TRANSONIC_JOIN_MACH
     parts["wave"] = np.where(above, wave_sup, weight * wave_join)
     parts["transonic"] = np.where(above, 0.0, np.maximum(scale * w - weight * wave_join, 0.0))
-
-    # bluntness: round leading edges and a blunt nose cap (stagnation drag, modified Newtonian)
-    blunt = _bluntness_drag_areas(geom, m)
-    parts["bluntness"] = sum(blunt.values()) / s_ref
-    info["bluntness"] = {k: v / s_ref for k, v in blunt.items()}
-
-    total = sum(parts.values())
-    info.update({"drag_divergence_mach": m_dd, "critical_mach": float(lock_critical_mach(m_dd)),
-                 "area_to_length": a_l, "real_volume": v_r, "max_area": a_max, "length": length,
-                 "excrescence_fraction": f_exc, "powered": powered, "nozzle_exit_area": nozzle_exit_area})
-    if not np.all(np.isfinite(total)):
-        raise FloatingPointError("zero-lift drag build-up is not finite")  # a bug, not an input error
-    return ZeroLiftDrag(mach=m, total=total, parts=parts, s_ref=s_ref, info=info)
+    return {"drag_divergence_mach": m_dd, "critical_mach": float(lock_critical_mach(m_dd)),
+            "area_to_length": a_l, "real_volume": v_r, "max_area": a_max, "length": length}

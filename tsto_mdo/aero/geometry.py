@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import names
 from ..physics.planform import Planform, planform_properties
 from ..physics.shapes import BodyShape, Fairing, LiftingSurface
 
@@ -126,36 +127,100 @@ def _hash_value(h, value) -> None:
         h.update(np.ascontiguousarray(np.asarray(value, float)).tobytes())
 
 
-def aero_geometry_from_case(config, body: BodyShape) -> AeroGeometry:
-    """AeroGeometry from a case config's first-stage wing/tail and a fuselage shape."""
-    fs = config.first_stage
-    p = fs.wing.panels
-    vt = fs.vertical_tail
-    arr = lambda name: np.array([getattr(q, name) for q in p], float)  # noqa: E731
+W = "first_stage.wing.panels[i]."  # the case keys the builder reads (tsto_mdo.names)
+VT = "first_stage.vertical_tail."
+SF = "first_stage.surfaces[i]."
+FR = "first_stage.fairings[i]."
+REFERENCE_KEYS = {"area": "first_stage.reference.area_m2", "span": "first_stage.reference.span_m",
+                  "chord": "first_stage.reference.chord_m"}
+# the discrete choices of the airframe (keyword arguments of aero_geometry; the
+# Aerodynamics component's options of the same names)
+LAYOUT_CHOICES = ("vt_count", "vt_section", "surface_roles", "surface_sections", "surface_counts",
+                  "fairing_names", "fairing_counts", "own_reference")
+
+
+def layout_choices(fs) -> dict:
+    """The :data:`LAYOUT_CHOICES` of a case's first stage (tsto_mdo.case.FirstStage): the fin
+    count and section, each surface's role, section and count, each fairing's name and count,
+    and which reference dimensions the case gives (> 0; the others are the wing's)."""
+    ref = fs.reference
+    return {"vt_count": fs.vertical_tail.count, "vt_section": fs.vertical_tail.section,
+            "surface_roles": tuple(s.role for s in fs.surfaces),
+            "surface_sections": tuple(s.section for s in fs.surfaces),
+            "surface_counts": tuple(s.count for s in fs.surfaces),
+            "fairing_names": tuple(f.name for f in fs.fairings),
+            "fairing_counts": tuple(f.count for f in fs.fairings),
+            "own_reference": tuple(k for k, v in (("area", ref.area_m2), ("span", ref.span_m),
+                                                   ("chord", ref.chord_m)) if v > 0)}
+
+
+def aero_geometry(value, body: BodyShape, *, wing_root_te_to_base: float, nozzle_exit_area: float = 0.0,
+                  vt_count: int = 1, vt_section: str = "naca", surface_roles=(), surface_sections=(),
+                  surface_counts=(), fairing_names=(), fairing_counts=(), own_reference=()) -> AeroGeometry:
+    """The one builder of :class:`AeroGeometry`: ``value(key)`` gives a case key's value in the
+    key's units (an array over items for a ``[i]`` key), from a case or from a model's
+    inputs; ``body`` and the two model outputs (wing placement [m], nozzle exits of all
+    engines [m^2]) complete it; the keywords are the discrete :data:`LAYOUT_CHOICES`.
+
+    A single fin stands on the centreline, uncanted (the symmetric lattice; the case loader
+    refuses other values): held there, so that a finite-difference step of its cant or
+    lateral position (inputs for a pair's) cannot move it off. A reference dimension not in
+    ``own_reference`` is 0 (the wing's), so that a step off 0 cannot make a 1e-6 m^2 area.
+    """
+    arr = lambda key: np.array(np.atleast_1d(value(key)), float)  # noqa: E731
+    f = lambda key: float(arr(key)[0])  # noqa: E731
+    vt_single = vt_count == 1
     return AeroGeometry(
-        root_chords=arr("root_chord_m"), tip_chords=arr("tip_chord_m"), spans=arr("span_m"),
-        le_sweeps=np.radians(arr("le_sweep_deg")), thickness_to_chord=arr("thickness_to_chord"),
-        le_radius_to_chord=arr("le_radius_to_chord"),
-        max_thickness_location=arr("max_thickness_location"),
-        vt_root_chord=vt.root_chord_m, vt_tip_chord=vt.tip_chord_m, vt_span=vt.span_m,
-        vt_le_sweep=np.radians(vt.le_sweep_deg), vt_thickness_to_chord=vt.thickness_to_chord,
-        body=body, nose_radius=fs.fuselage.nose_radius_m, wing_root_te_to_base=case_wing_root_te_to_base(config),
-        vt_count=vt.count, vt_cant=float(np.radians(vt.cant_deg)), vt_section=vt.section,
-        vt_base_thickness_to_chord=vt.base_thickness_to_chord, vt_root_te_to_base=vt.root_te_to_base_m,
-        vt_lateral_position=vt.lateral_position_m,
-        surfaces=tuple(LiftingSurface(
-            role=s.role, root_chord=s.root_chord_m, tip_chord=s.tip_chord_m, span=s.span_m,
-            le_sweep=float(np.radians(s.le_sweep_deg)), thickness_to_chord=s.thickness_to_chord,
-            count=s.count, cant=float(np.radians(s.cant_deg)), section=s.section,
-            max_thickness_location=s.max_thickness_location, base_thickness_to_chord=s.base_thickness_to_chord,
-            root_te_to_base=s.root_te_to_base_m, lateral_position=s.lateral_position_m) for s in fs.surfaces),
-        fairings=tuple(Fairing(name=f.name, count=f.count, length=f.length_m, wetted_area=f.wetted_area_m2,
-                               frontal_area=f.frontal_area_m2, base_area=f.base_area_m2,
-                               aft_end_to_base=f.aft_end_to_base_m) for f in fs.fairings),
-        excrescence_fraction=config.aero.excrescence_drag_fraction,
-        reference_area=fs.reference.area_m2, reference_span=fs.reference.span_m,
-        reference_chord=fs.reference.chord_m,
-    )
+        root_chords=arr(W + "root_chord_m"), tip_chords=arr(W + "tip_chord_m"), spans=arr(W + "span_m"),
+        le_sweeps=np.radians(arr(W + "le_sweep_deg")), thickness_to_chord=arr(W + "thickness_to_chord"),
+        le_radius_to_chord=arr(W + "le_radius_to_chord"), max_thickness_location=arr(W + "max_thickness_location"),
+        vt_root_chord=f(VT + "root_chord_m"), vt_tip_chord=f(VT + "tip_chord_m"), vt_span=f(VT + "span_m"),
+        vt_le_sweep=float(np.radians(f(VT + "le_sweep_deg"))), vt_thickness_to_chord=f(VT + "thickness_to_chord"),
+        body=body, nose_radius=max(f("first_stage.fuselage.nose_radius_m"), 0.0),  # an FD step below 0
+        wing_root_te_to_base=float(wing_root_te_to_base), vt_count=vt_count, vt_section=vt_section,
+        vt_cant=0.0 if vt_single else float(np.radians(f(VT + "cant_deg"))),
+        vt_base_thickness_to_chord=f(VT + "base_thickness_to_chord"), vt_root_te_to_base=f(VT + "root_te_to_base_m"),
+        vt_lateral_position=0.0 if vt_single else f(VT + "lateral_position_m"),
+        surfaces=_surfaces(arr, surface_roles, surface_sections, surface_counts),
+        fairings=tuple(Fairing(name=name, count=count, length=float(arr(FR + "length_m")[i]),
+                               wetted_area=float(arr(FR + "wetted_area_m2")[i]),
+                               frontal_area=float(arr(FR + "frontal_area_m2")[i]),
+                               base_area=float(arr(FR + "base_area_m2")[i]),
+                               aft_end_to_base=float(arr(FR + "aft_end_to_base_m")[i]))
+                       for i, (name, count) in enumerate(zip(fairing_names, fairing_counts))),
+        nozzle_exit_area=float(nozzle_exit_area), excrescence_fraction=f("aero.excrescence_drag_fraction"),
+        **{f"reference_{k}": f(key) if k in own_reference else 0.0 for k, key in REFERENCE_KEYS.items()})
+
+
+def _surfaces(arr, roles, sections, counts) -> tuple[LiftingSurface, ...]:
+    """The further lifting surfaces of :func:`aero_geometry` (a single fin held on the centreline)."""
+    if not roles:
+        return ()
+    v = {k: arr(SF + k) for k in ("root_chord_m", "tip_chord_m", "span_m", "le_sweep_deg", "thickness_to_chord",
+                                  "max_thickness_location", "base_thickness_to_chord", "cant_deg",
+                                  "root_te_to_base_m", "lateral_position_m")}
+    out = []
+    for i, (role, section, count) in enumerate(zip(roles, sections, counts)):
+        single = role == "vertical_fin" and count == 1
+        out.append(LiftingSurface(
+            role=role, section=section, count=count, root_chord=float(v["root_chord_m"][i]),
+            tip_chord=float(v["tip_chord_m"][i]), span=float(v["span_m"][i]),
+            le_sweep=float(np.radians(v["le_sweep_deg"][i])), thickness_to_chord=float(v["thickness_to_chord"][i]),
+            max_thickness_location=float(v["max_thickness_location"][i]),
+            base_thickness_to_chord=float(v["base_thickness_to_chord"][i]),
+            cant=0.0 if single else float(np.radians(v["cant_deg"][i])),
+            root_te_to_base=float(v["root_te_to_base_m"][i]),
+            lateral_position=0.0 if single else float(v["lateral_position_m"][i])))
+    return tuple(out)
+
+
+def aero_geometry_from_case(config, body: BodyShape, *, nozzle_exit_area: float = 0.0) -> AeroGeometry:
+    """AeroGeometry of a case config's first stage and a fuselage shape, by :func:`aero_geometry`
+    (the builder the Aerodynamics component uses), the wing placed by the case's rule on its
+    own planform; ``nozzle_exit_area``: the engines' exits [m^2] (0: no plume relief)."""
+    return aero_geometry(lambda key: names.input_value(config, key), body,
+                         wing_root_te_to_base=case_wing_root_te_to_base(config),
+                         nozzle_exit_area=nozzle_exit_area, **layout_choices(config.first_stage))
 
 
 def case_wing_root_te_to_base(config) -> float:

@@ -173,62 +173,24 @@ def lift_coefficients(geom: AeroGeometry, mach, alpha_deg, *, backend="avl", bac
     back end runs. K_T is the suction analogy at the reference Reynolds number of each Mach
     (standard atmosphere at ``altitude_m``, :func:`tsto_mdo.aero.reynolds.reference_reynolds_per_m`).
     """
-    m = np.atleast_1d(np.asarray(mach, float))
-    a_deg = np.atleast_1d(np.asarray(alpha_deg, float))
-    if m.ndim != 1 or np.any(~np.isfinite(m)) or np.any(m < 0.0):
-        raise ValueError(f"Mach numbers must be finite and >= 0, got {m}")
-    if a_deg.ndim != 1 or np.any(~np.isfinite(a_deg)) or np.any(np.abs(a_deg) >= 90.0):
-        raise ValueError(f"angles of attack must be finite and within (-90, 90) deg, got {a_deg}")
-    if not (0.0 < mach_a < 1.0 < mach_b):
-        raise ValueError(f"transonic bridge ends must satisfy 0 < M_a < 1 < M_b, got {mach_a}, {mach_b}")
+    m, a_deg = _checked_grid(mach, alpha_deg, mach_a, mach_b)
     a = np.radians(a_deg)
-    s_ref = geom.s_ref
-    nm, na = m.size, a.size
     sub, sup = m <= mach_a, m >= mach_b
     mid = ~sub & ~sup
     vlm_m = vlm_mach_numbers(m, mach_a, mach_b)
     if vlm_m.size and polar is None:
         be = get_backend(backend, **(backend_options or {})) if isinstance(backend, str) else backend
         polar = be.polar(geom, vlm_m)
-
-    def k_t_at(mm):
-        return suction_fraction_table(geom, mm, a, reference_reynolds_per_m(mm, altitude_m))
-
-    def subsonic_at(mm):
-        idx = [int(np.flatnonzero(np.isclose(polar.mach, x, rtol=0, atol=1e-12))[0]) for x in mm]
-        rows = VLMPolar(mach=polar.mach[idx], cl0=polar.cl0[idx], cl_alpha=polar.cl_alpha[idx],
-                        k_induced=polar.k_induced[idx], s_ref=polar.s_ref)
-        kt = k_t_at(mm)
-        cl, cdi, cla, cl0 = subsonic_lift(rows, s_ref, a, kt)
-        return {"cl": cl, "cdi": cdi, "cl_alpha": cla, "cl0": cl0, "k_t": kt,
-                "weight_newton": np.zeros_like(cl)}
-
-    def supersonic_at(mm):
-        r = supersonic_lift(geom, mm, a, k_t_at(mm))
-        r["cl0"] = np.zeros(mm.size)
-        return r
-
-    keys = ("cl", "cdi", "cl_alpha", "cl0", "k_t", "weight_newton")
-    out = {k: np.zeros((nm, na)) if k not in ("cl_alpha", "cl0") else np.zeros(nm) for k in keys}
+    theory = _Theories(geom, a, altitude_m, polar)
+    out = {k: np.zeros((m.size, a.size)) if k not in ("cl_alpha", "cl0") else np.zeros(m.size) for k in _KEYS}
     # one evaluation per theory: its grid rows, then the bridge's end points
     h = SUPERSONIC_SLOPE_STEP
     ends_a = mach_a - VLM_SLOPE_STEP * np.arange(3.0) if mid.any() else np.zeros(0)  # M_a, M_a-d, M_a-2d
     ends_b = mach_b + h * np.array([-1.0, 0.0, 1.0]) if mid.any() else np.zeros(0)
-    lo = hi = None
-    if sub.any() or mid.any():
-        r = subsonic_at(np.concatenate([m[sub], ends_a]))
-        n = int(sub.sum())
-        for k in keys:
-            out[k][sub] = r[k][:n]
-        lo = {k: r[k][n:] for k in keys}
-    if sup.any() or mid.any():
-        r = supersonic_at(np.concatenate([m[sup], ends_b]))
-        n = int(sup.sum())
-        for k in keys:
-            out[k][sup] = r[k][:n]
-        hi = {k: r[k][n:] for k in keys}
+    lo = _rows_and_ends(theory.subsonic, m, sub, ends_a, out) if sub.any() or mid.any() else None
+    hi = _rows_and_ends(theory.supersonic, m, sup, ends_b, out) if sup.any() or mid.any() else None
     if mid.any():
-        for k in keys:
+        for k in _KEYS:
             q_a = lo[k][0]
             dq_a = (3.0 * lo[k][0] - 4.0 * lo[k][1] + lo[k][2]) / (2.0 * VLM_SLOPE_STEP)
             q_b, dq_b = hi[k][1], (hi[k][2] - hi[k][0]) / (2.0 * h)
@@ -243,3 +205,55 @@ def lift_coefficients(geom: AeroGeometry, mach, alpha_deg, *, backend="avl", bac
     return LiftResult(mach=m, alpha_deg=a_deg, cl=out["cl"], cdi=out["cdi"], cl_alpha=out["cl_alpha"],
                       cl0=out["cl0"], k_t=out["k_t"], weight_newton=out["weight_newton"], regime=regime,
                       vlm_mach=vlm_m, polar=polar, notch_ratio=aw.notch_ratio)
+
+
+_KEYS = ("cl", "cdi", "cl_alpha", "cl0", "k_t", "weight_newton")  # the rows each theory gives
+
+
+def _checked_grid(mach, alpha_deg, mach_a, mach_b):
+    """The Mach (nM,) and alpha [deg] (nA,) grids, refused with a ValueError outside the domain."""
+    m = np.atleast_1d(np.asarray(mach, float))
+    a_deg = np.atleast_1d(np.asarray(alpha_deg, float))
+    if m.ndim != 1 or np.any(~np.isfinite(m)) or np.any(m < 0.0):
+        raise ValueError(f"Mach numbers must be finite and >= 0, got {m}")
+    if a_deg.ndim != 1 or np.any(~np.isfinite(a_deg)) or np.any(np.abs(a_deg) >= 90.0):
+        raise ValueError(f"angles of attack must be finite and within (-90, 90) deg, got {a_deg}")
+    if not (0.0 < mach_a < 1.0 < mach_b):
+        raise ValueError(f"transonic bridge ends must satisfy 0 < M_a < 1 < M_b, got {mach_a}, {mach_b}")
+    return m, a_deg
+
+
+def _rows_and_ends(theory, m, rows, ends, out) -> dict:
+    """One evaluation of ``theory`` on the grid's ``rows`` (written into ``out``) and the
+    bridge's end points ``ends`` (returned, per key)."""
+    r = theory(np.concatenate([m[rows], ends]))
+    n = int(rows.sum())
+    for k in _KEYS:
+        out[k][rows] = r[k][:n]
+    return {k: r[k][n:] for k in _KEYS}
+
+
+class _Theories:
+    """The subsonic (lattice polar + suction) and supersonic lift of one geometry at the angles
+    ``a`` [rad], each a dict of :data:`_KEYS` rows at the Mach numbers asked."""
+
+    def __init__(self, geom: AeroGeometry, a, altitude_m: float, polar):
+        self.geom, self.a, self.altitude_m, self.polar = geom, a, altitude_m, polar
+
+    def k_t(self, mm):
+        return suction_fraction_table(self.geom, mm, self.a, reference_reynolds_per_m(mm, self.altitude_m))
+
+    def subsonic(self, mm):
+        polar = self.polar
+        idx = [int(np.flatnonzero(np.isclose(polar.mach, x, rtol=0, atol=1e-12))[0]) for x in mm]
+        rows = VLMPolar(mach=polar.mach[idx], cl0=polar.cl0[idx], cl_alpha=polar.cl_alpha[idx],
+                        k_induced=polar.k_induced[idx], s_ref=polar.s_ref)
+        kt = self.k_t(mm)
+        cl, cdi, cla, cl0 = subsonic_lift(rows, self.geom.s_ref, self.a, kt)
+        return {"cl": cl, "cdi": cdi, "cl_alpha": cla, "cl0": cl0, "k_t": kt,
+                "weight_newton": np.zeros_like(cl)}
+
+    def supersonic(self, mm):
+        r = supersonic_lift(self.geom, mm, self.a, self.k_t(mm))
+        r["cl0"] = np.zeros(mm.size)
+        return r

@@ -231,32 +231,10 @@ def build_model(vsp, geom: AeroGeometry, mesh: VSPMesh = VSPMesh(), fuselage: bo
     validate_geometry(geom)
     pf = geom.planform
     x0 = geom.wing_apex_x  # theoretical root LE
-    y, x, c = (np.asarray(v, float) for v in (pf.y_stations, pf.x_le_stations, pf.chord_stations))
-    tc = np.atleast_1d(np.asarray(geom.thickness_to_chord, float))
+    y = np.asarray(pf.y_stations, float)
     r_side = 0.5 * geom.body.diameter
-    # section break at the body side (unless a panel boundary is already there)
-    near = np.isclose(y, r_side, rtol=0, atol=1e-6 * y[-1])
-    if np.any(near):
-        k = int(np.argmax(near))
-        wy, wx, wc, wtc = y.copy(), x.copy(), c.copy(), tc.copy()
-        wy[k] = r_side
-    else:
-        k = int(np.searchsorted(y, r_side))
-        wy = np.insert(y, k, r_side)
-        wx = np.insert(x, k, np.interp(r_side, y, x))
-        wc = np.insert(c, k, np.interp(r_side, y, c))
-        wtc = np.insert(tc, k - 1, tc[k - 1])  # the split panel keeps its t/c on both parts
-    n_in = max(2, round(float(mesh.wing_spanwise * r_side / y[-1])))
-    if n_in >= mesh.wing_spanwise:
-        raise ValueError(f"VSPAERO mesh wing_spanwise = {mesh.wing_spanwise} leaves no strip "
-                         f"outside the body (needs > {n_in})")
-    # inner segments (stations inside the body): strips in proportion, n_in in all
-    inner = _split(n_in, np.diff(wy[: k + 1]))
-    inner[-1] += n_in - inner.sum()
-    if np.any(inner < 1):
-        raise ValueError(f"VSPAERO mesh wing_spanwise = {mesh.wing_spanwise}: too few strips "
-                         f"for the {k} panel(s) inside the body")
-    outer = _split(mesh.wing_spanwise - n_in, np.diff(wy[k:]))
+    k, wy, wx, wc, wtc = _wing_stations_with_side_break(geom, r_side)
+    inner, outer = _wing_strips(mesh, wy, k, r_side, float(y[-1]))
     nsp = np.concatenate([inner, outer])
     vsp.ClearVSPModel()
     wing = _add_flat_wing(vsp, "wing", wy, x0 + wx, wc, wtc, nsp, mesh.wing_chordwise)
@@ -267,25 +245,62 @@ def build_model(vsp, geom: AeroGeometry, mesh: VSPMesh = VSPMesh(), fuselage: bo
            "span": 2.0 * float(y[-1]), "x_root_le": float(x0), "strips": mesh.wing_spanwise,
            "panels": 2 * int(mesh.wing_spanwise) * mesh.wing_chordwise}
     if fuselage:
-        # nose plate: one section per wing strip inside the body, so the seam nodes coincide
-        yb = np.concatenate([np.linspace(wy[i], wy[i + 1], inner[i] + 1)[:-1] for i in range(k)]
-                            + [[r_side]])
-        xb = nose_outline(geom, yb)
-        te = x0 + np.interp(yb, wy, wx)  # the wing's leading edge
-        cb = te - xb
-        if np.any(cb <= 0):
-            raise ValueError("the wing leading edge lies ahead of the body's nose outline inside the "
-                             "body: no nose plate (wing too far forward for the VSPAERO model)")
-        out["nose"] = _add_flat_wing(vsp, "nose_plate", yb, xb, cb,
-                                     np.full(yb.size - 1, NOSE_THICKNESS_TO_CHORD),
-                                     np.ones(yb.size - 1, int), mesh.nose_chordwise)
-        out["nose_area"] = float(np.sum(np.diff(yb) * (cb[:-1] + cb[1:])))
-        out["panels"] += 2 * (yb.size - 1) * mesh.nose_chordwise
+        _add_nose_plate(vsp, geom, mesh, wy, wx, inner, k, r_side, out)
     out["surfaces"] = _add_tail_surfaces(vsp, geom, mesh, legs, float(y[-1]), occupied, fuselage)
     vsp.Update()
     out["area"] = out["wing_area"] + out["nose_area"] + sum(t["area"] for t in out["surfaces"])
     out["panels"] += 2 * sum(t["strips"] for t in out["surfaces"]) * mesh.wing_chordwise
     return out
+
+
+def _wing_stations_with_side_break(geom: AeroGeometry, r_side: float):
+    """The planform's stations (y, x_le, chord [m], t/c per panel) with a section break at the
+    body side (unless a panel boundary is already there), and the break's index ``k``."""
+    pf = geom.planform
+    y, x, c = (np.asarray(v, float) for v in (pf.y_stations, pf.x_le_stations, pf.chord_stations))
+    tc = np.atleast_1d(np.asarray(geom.thickness_to_chord, float))
+    near = np.isclose(y, r_side, rtol=0, atol=1e-6 * y[-1])
+    if np.any(near):
+        k = int(np.argmax(near))
+        wy, wx, wc, wtc = y.copy(), x.copy(), c.copy(), tc.copy()
+        wy[k] = r_side
+        return k, wy, wx, wc, wtc
+    k = int(np.searchsorted(y, r_side))
+    wtc = np.insert(tc, k - 1, tc[k - 1])  # the split panel keeps its t/c on both parts
+    return (k, np.insert(y, k, r_side), np.insert(x, k, np.interp(r_side, y, x)),
+            np.insert(c, k, np.interp(r_side, y, c)), wtc)
+
+
+def _wing_strips(mesh: VSPMesh, wy, k: int, r_side: float, semi_span: float):
+    """Spanwise strips per wing segment inside the body (``n_in`` in all, in proportion to
+    their widths) and outside it, refused with a ValueError when the mesh is too coarse."""
+    n_in = max(2, round(float(mesh.wing_spanwise * r_side / semi_span)))
+    if n_in >= mesh.wing_spanwise:
+        raise ValueError(f"VSPAERO mesh wing_spanwise = {mesh.wing_spanwise} leaves no strip "
+                         f"outside the body (needs > {n_in})")
+    inner = _split(n_in, np.diff(wy[: k + 1]))
+    inner[-1] += n_in - inner.sum()
+    if np.any(inner < 1):
+        raise ValueError(f"VSPAERO mesh wing_spanwise = {mesh.wing_spanwise}: too few strips "
+                         f"for the {k} panel(s) inside the body")
+    return inner, _split(mesh.wing_spanwise - n_in, np.diff(wy[k:]))
+
+
+def _add_nose_plate(vsp, geom: AeroGeometry, mesh: VSPMesh, wy, wx, inner, k: int, r_side: float, out) -> None:
+    """The nose plate ahead of the wing inside the body, one section per wing strip there (so the
+    seam nodes coincide); its id, area and panels into ``out``."""
+    x0 = geom.wing_apex_x
+    yb = np.concatenate([np.linspace(wy[i], wy[i + 1], inner[i] + 1)[:-1] for i in range(k)] + [[r_side]])
+    xb = nose_outline(geom, yb)
+    te = x0 + np.interp(yb, wy, wx)  # the wing's leading edge
+    cb = te - xb
+    if np.any(cb <= 0):
+        raise ValueError("the wing leading edge lies ahead of the body's nose outline inside the "
+                         "body: no nose plate (wing too far forward for the VSPAERO model)")
+    out["nose"] = _add_flat_wing(vsp, "nose_plate", yb, xb, cb, np.full(yb.size - 1, NOSE_THICKNESS_TO_CHORD),
+                                 np.ones(yb.size - 1, int), mesh.nose_chordwise)
+    out["nose_area"] = float(np.sum(np.diff(yb) * (cb[:-1] + cb[1:])))
+    out["panels"] += 2 * (yb.size - 1) * mesh.nose_chordwise
 
 
 def build_friction_model(vsp, geom: AeroGeometry) -> dict:

@@ -16,24 +16,22 @@ at the same point free.
 from __future__ import annotations
 
 import dataclasses
+import typing
 
 import numpy as np
 import openmdao.api as om
 
-from ..aero.avl import LatticeGeometryError
-from ..aero.geometry import AeroGeometry
-from ..physics.shapes import Fairing, LiftingSurface
-from ..aero.tables import alpha_grid, build_aero_table, mach_grids
-from ..physics.geometry import body_shape
 from .. import names
-from .case_io import add_case_input
+from ..aero.avl import LatticeGeometryError
+from ..aero.geometry import LAYOUT_CHOICES, AeroGeometry, aero_geometry, layout_choices
+from ..aero.tables import alpha_grid, build_aero_table, mach_grids
+from ..case import Aero, CaseConfig, Surface, Uncertainty
+from ..physics.geometry import body_shape
+from .case_io import add_case_input, case_choices
 from .geometry import PlacementError
 
 W = "first_stage:wing:panels:"  # the case's panel arrays (tsto_mdo.names)
-VT = "first_stage:vertical_tail:"
 FUS = "first_stage:fuselage_"  # the geometry component's outputs
-SF = "first_stage:surfaces:"  # the case's surface arrays
-FR = "first_stage:fairings:"
 REF = "first_stage:reference:"
 SURFACE_KEYS = ("root_chord_m", "tip_chord_m", "span_m", "le_sweep_deg", "thickness_to_chord",
                 "max_thickness_location", "base_thickness_to_chord", "cant_deg", "root_te_to_base_m",
@@ -47,24 +45,66 @@ AERO_FIGURES = ("max_lift_to_drag_subsonic", "max_lift_to_drag_subsonic_mach", "
                 "alpha_max_lift_to_drag_mach_0_3_deg", "reference_area_m2")
 
 
+def _table_settings() -> tuple[tuple[str, dict], ...]:
+    """The [aero] keys the table builder reads (all but the excrescence fraction, an input),
+    each with its declare() arguments: the schema's default, and its type or allowed values."""
+    hints = typing.get_type_hints(Aero)
+    out = []
+    for field in dataclasses.fields(Aero):
+        if field.name == "excrescence_drag_fraction":
+            continue
+        hint, kw = hints[field.name], {"default": field.default, "desc": f"aero.{field.name} (tsto_mdo.case.Aero)"}
+        if typing.get_origin(hint) is typing.Literal:
+            kw["values"] = case_choices(Aero, field.name)
+        else:
+            kw["types"] = (int, float) if hint is float else typing.get_origin(hint) or hint
+        out.append((field.name, kw))
+    return tuple(out)
+
+
+TABLE_SETTINGS = _table_settings()
+
+
 class Aerodynamics(om.ExplicitComponent):
-    """Aero tables from geometry (Eq. 2.33-2.66 via :func:`tsto_mdo.aero.tables.build_aero_table`)."""
+    """Aero tables from geometry (Eq. 2.33-2.66 via :func:`tsto_mdo.aero.tables.build_aero_table`).
+
+    Options: the table's settings (the case's [aero] keys but the excrescence fraction, by
+    their names) and the airframe's discrete choices
+    (:data:`tsto_mdo.aero.geometry.LAYOUT_CHOICES`); :meth:`case_options` gives both from a
+    case. Every dimension and factor is an input named by its case key.
+    """
 
     def initialize(self):
-        self.options.declare("config_aero", desc="tsto_mdo.case.Aero")
-        self.options.declare("uncertainty", desc="tsto_mdo.case.Uncertainty")
-        self.options.declare("n_panels", types=int, default=1)
-        self.options.declare("airframe", default=None, allow_none=True,
-                             desc="tsto_mdo.case.FirstStage: the discrete choices of its surfaces and "
-                                  "fairings (roles, sections, counts); their dimensions are inputs")
+        self.options.declare("n_panels", types=int, default=1, lower=1, desc="panels of the wing")
         self.options.declare("fd_step", types=float, default=1e-6, desc="relative FD step")
+        for name, kw in TABLE_SETTINGS:
+            self.options.declare(name, **kw)
+        self.options.declare("vt_count", types=int, default=1, lower=1, desc="first_stage.vertical_tail.count")
+        self.options.declare("vt_section", default="naca", values=case_choices(Surface, "section"),
+                             desc="first_stage.vertical_tail.section")
+        for name, what in (("surface_roles", "role"), ("surface_sections", "section"), ("surface_counts", "count")):
+            self.options.declare(name, types=tuple, default=(), desc=f"first_stage.surfaces[i].{what}, per surface")
+        for name, what in (("fairing_names", "name"), ("fairing_counts", "count")):
+            self.options.declare(name, types=tuple, default=(), desc=f"first_stage.fairings[i].{what}, per fairing")
+        self.options.declare("own_reference", types=tuple, default=(),
+                             desc="of 'area', 'span', 'chord': the first_stage.reference dimensions the case "
+                                  "gives (> 0); the others are the wing's")
         self.last_run = None
 
+    @staticmethod
+    def case_options(config: CaseConfig) -> dict:
+        """The options of a case (the groups build the component with them)."""
+        return {"n_panels": len(config.first_stage.wing.panels),
+                **{name: getattr(config.aero, name) for name, _kw in TABLE_SETTINGS},
+                **layout_choices(config.first_stage)}
+
     def setup(self):
-        n = self.options["n_panels"]
-        m_sub, m_sup = mach_grids(self.options["config_aero"])
+        o = self.options
+        self._settings = Aero(**{name: o[name] for name, _kw in TABLE_SETTINGS})  # the builder's argument
+        n = o["n_panels"]
+        m_sub, m_sup = mach_grids(self._settings)
         self._mach = np.concatenate([m_sub, m_sup])
-        self._alpha = alpha_grid(self.options["config_aero"])
+        self._alpha = alpha_grid(self._settings)
         n_m, n_a = self._mach.size, self._alpha.size
         w = "first_stage.wing.panels[i]."
         add_case_input(self, w + "root_chord_m", np.full(n, 5.72))
@@ -78,20 +118,17 @@ class Aerodynamics(om.ExplicitComponent):
                          ("thickness_to_chord", 0.06), ("cant_deg", 0.0), ("base_thickness_to_chord", 0.0),
                          ("root_te_to_base_m", 0.0), ("lateral_position_m", 0.0)):
             add_case_input(self, "first_stage.vertical_tail." + key, val)
-        fs = self.options["airframe"]
-        self._surfaces = tuple(fs.surfaces) if fs is not None else ()
-        self._fairings = tuple(fs.fairings) if fs is not None else ()
-        if self._surfaces:
+        if o["surface_roles"]:
             for key in SURFACE_KEYS:
-                add_case_input(self, "first_stage.surfaces[i]." + key, np.ones(len(self._surfaces)))
-        if self._fairings:
+                add_case_input(self, "first_stage.surfaces[i]." + key, np.ones(len(o["surface_roles"])))
+        if o["fairing_names"]:
             for key in FAIRING_KEYS:
-                add_case_input(self, "first_stage.fairings[i]." + key, np.ones(len(self._fairings)))
+                add_case_input(self, "first_stage.fairings[i]." + key, np.ones(len(o["fairing_names"])))
         for key in ("area_m2", "span_m", "chord_m"):
             add_case_input(self, "first_stage.reference." + key, 0.0)
         add_case_input(self, "aero.excrescence_drag_fraction", 0.05)
-        for key in UNCERTAINTY_FACTORS:  # default: the option's (a component used alone)
-            add_case_input(self, "uncertainty." + key, getattr(self.options["uncertainty"], key))
+        for key in UNCERTAINTY_FACTORS:  # default 1: a component used alone
+            add_case_input(self, "uncertainty." + key, 1.0)
         add_case_input(self, "first_stage.fuselage.nose_radius_m", 0.0)
         self.add_input(FUS + "length", 15.6, units="m")
         self.add_input(FUS + "nose_length", 3.36, units="m")
@@ -121,62 +158,20 @@ class Aerodynamics(om.ExplicitComponent):
                                                       REF + "area"], **fd)
 
     def _geometry(self, inputs) -> AeroGeometry:
+        """The inputs' AeroGeometry by the one builder (tsto_mdo.aero.geometry.aero_geometry)."""
         f = lambda name: float(inputs[name][0])  # noqa: E731
         body = body_shape(f(FUS + "length"), f(FUS + "nose_length"), f(FUS + "section_area"),
                           f(FUS + "section_perimeter"), base_area=f(FUS + "base_area"),
                           boattail_length=f(FUS + "boattail_length"))
-        fs = self.options["airframe"]
-        vt = fs.vertical_tail if fs is not None else None
-        # a single fin stands on the centreline, uncanted (the symmetric lattice; the case
-        # loader refuses other values): held there, so that a finite-difference step of its
-        # cant or lateral position (inputs for a pair's) cannot move it off
-        single = lambda s: s.role == "vertical_fin" and s.count == 1  # noqa: E731
-        vt_single = vt is None or vt.count == 1
-        vt_cant = 0.0 if vt_single else float(np.radians(f(VT + "cant")))
-        surfaces = tuple(
-            LiftingSurface(role=s.role, section=s.section, count=s.count,
-                           root_chord=float(inputs[SF + "root_chord"][i]), tip_chord=float(inputs[SF + "tip_chord"][i]),
-                           span=float(inputs[SF + "span"][i]), le_sweep=float(np.radians(inputs[SF + "le_sweep"][i])),
-                           thickness_to_chord=float(inputs[SF + "thickness_to_chord"][i]),
-                           max_thickness_location=float(inputs[SF + "max_thickness_location"][i]),
-                           base_thickness_to_chord=float(inputs[SF + "base_thickness_to_chord"][i]),
-                           cant=0.0 if single(s) else float(np.radians(inputs[SF + "cant"][i])),
-                           root_te_to_base=float(inputs[SF + "root_te_to_base"][i]),
-                           lateral_position=0.0 if single(s) else float(inputs[SF + "lateral_position"][i]))
-            for i, s in enumerate(self._surfaces))
-        fairings = tuple(
-            Fairing(name=fr.name, count=fr.count, length=float(inputs[FR + "length"][i]),
-                    wetted_area=float(inputs[FR + "wetted_area"][i]), frontal_area=float(inputs[FR + "frontal_area"][i]),
-                    base_area=float(inputs[FR + "base_area"][i]), aft_end_to_base=float(inputs[FR + "aft_end_to_base"][i]))
-            for i, fr in enumerate(self._fairings))
-        # a reference value of 0 is the wing's (tsto_mdo.case.Reference), a discrete choice of
-        # the case (the option): the input is a dimension only where the case gives its own, so
-        # that a finite-difference step off 0 cannot make a reference area of 1e-6 m^2
-        ref = fs.reference if fs is not None else None
-        own_ref = lambda key, attr: f(REF + key) if ref is not None and getattr(ref, attr) > 0 else 0.0  # noqa: E731
-        return AeroGeometry(
-            root_chords=inputs[W + "root_chord"].copy(), tip_chords=inputs[W + "tip_chord"].copy(),
-            spans=inputs[W + "span"].copy(), le_sweeps=np.radians(inputs[W + "le_sweep"]),
-            thickness_to_chord=inputs[W + "thickness_to_chord"].copy(),
-            le_radius_to_chord=inputs[W + "le_radius_to_chord"].copy(),
-            max_thickness_location=inputs[W + "max_thickness_location"].copy(),
-            vt_root_chord=float(inputs[VT + "root_chord"][0]), vt_tip_chord=float(inputs[VT + "tip_chord"][0]),
-            vt_span=float(inputs[VT + "span"][0]), vt_le_sweep=float(np.radians(inputs[VT + "le_sweep"][0])),
-            vt_thickness_to_chord=float(inputs[VT + "thickness_to_chord"][0]), body=body,
-            nose_radius=max(f("first_stage:fuselage:nose_radius"), 0.0),  # a finite-difference step below 0
-            wing_root_te_to_base=float(inputs[FUS + "wing_root_te_to_base"][0]),
-            vt_count=vt.count if vt else 1, vt_section=vt.section if vt else "naca", vt_cant=vt_cant,
-            vt_base_thickness_to_chord=f(VT + "base_thickness_to_chord"),
-            vt_root_te_to_base=f(VT + "root_te_to_base"), vt_lateral_position=0.0 if vt_single else f(VT + "lateral_position"),
-            surfaces=surfaces, fairings=fairings, nozzle_exit_area=f("first_stage:exit_area"), excrescence_fraction=f("aero:excrescence_drag_fraction"),
-            reference_area=own_ref("area", "area_m2"), reference_span=own_ref("span", "span_m"),
-            reference_chord=own_ref("chord", "chord_m"))
+        return aero_geometry(lambda key: inputs[names.variable(key)], body,
+                             wing_root_te_to_base=f(FUS + "wing_root_te_to_base"),
+                             nozzle_exit_area=f("first_stage:exit_area"),
+                             **{k: self.options[k] for k in LAYOUT_CHOICES})
 
     def compute(self, inputs, outputs):
         try:
             factors = {k: float(inputs["uncertainty:" + k][0]) for k in UNCERTAINTY_FACTORS}
-            table = build_aero_table(self._geometry(inputs), self.options["config_aero"],
-                                     dataclasses.replace(self.options["uncertainty"], **factors))
+            table = build_aero_table(self._geometry(inputs), self._settings, Uncertainty(**factors))
         except LatticeGeometryError as exc:  # the airframe as described: a case error for its own design
             raise PlacementError(f"the vortex lattice cannot take this airframe: {exc}") from exc
         except (ValueError, FloatingPointError) as exc:

@@ -9,6 +9,7 @@ kept by hand, and a key a component declares always reaches the model.
 """
 from __future__ import annotations
 
+import typing
 from typing import Any, Callable
 
 import openmdao.api as om
@@ -49,3 +50,9 @@ def set_case_input_defaults(group: om.Group, config, skip: tuple[str, ...] = ())
             continue
         value = rule(config) if rule else names.input_value(config, key)
         group.set_input_defaults(name, value, units=names.units(key))
+
+
+def case_choices(section: type, field: str) -> tuple:
+    """The values a case key of ``Literal`` type allows (the schema's own list), for the
+    ``values`` of a component option that holds the key's choice."""
+    return typing.get_args(typing.get_type_hints(section)[field])

@@ -6,14 +6,12 @@ closes the sum; the ``Vehicle`` group converges the cycle with a nonlinear solve
 """
 from __future__ import annotations
 
-import typing
-
 import numpy as np
 import openmdao.api as om
 
 from ..case import CaseConfig, Engine
 from ..physics import mass as phys
-from .case_io import add_case_input
+from .case_io import add_case_input, case_choices
 
 _TANK_INPUTS = (("fuel_volume", "m**3"), ("oxidizer_volume", "m**3"), ("fuel_tank_length", "m"),
                 ("fuel_tank_diameter", "m"), ("oxidizer_tank_length", "m"), ("oxidizer_tank_diameter", "m"))
@@ -34,17 +32,12 @@ def _propulsion_kwargs(comp, inputs, st, diameter, length):
 def _declare_propulsion_options(comp, st):
     """The stage's discrete choices (tsto_mdo.case.Engine, Tanks) as options."""
     comp.options.declare("engine_count", types=int, default=1, lower=1, desc=f"{st}.engine.count")
-    comp.options.declare("fuel", default="RP-1", values=_choices(Engine, "fuel"),
+    comp.options.declare("fuel", default="RP-1", values=case_choices(Engine, "fuel"),
                          desc=f"{st}.engine.fuel (tank and insulation rows)")
-    comp.options.declare("oxidizer", default="H2O2", values=_choices(Engine, "oxidizer"),
+    comp.options.declare("oxidizer", default="H2O2", values=case_choices(Engine, "oxidizer"),
                          desc=f"{st}.engine.oxidizer (tank and insulation rows)")
     comp.options.declare("pressurant_gas", default="helium", values=tuple(phys.PRESSURANT_GASES),
                          desc=f"{st}.tanks.pressurant_gas (Eq. 2.22-2.23)")
-
-
-def _choices(section, field: str) -> tuple:
-    """The values a case key of Literal type allows (the loader's own list)."""
-    return typing.get_args(typing.get_type_hints(section)[field])
 
 
 def _propulsion_case_options(stage_cfg) -> dict:

@@ -117,8 +117,7 @@ class Mission(om.Group):
         veh = self.add_subsystem("vehicle", VehicleDiscipline(config=c), promotes=["*"])
         flight = self.add_subsystem("first_stage_flight", om.Group(), promotes=["*"])
         aero = flight.add_subsystem(
-            "aero", AeroDiscipline(config_aero=c.aero, uncertainty=c.uncertainty, airframe=c.first_stage,
-                                 n_panels=len(c.first_stage.wing.panels)), promotes=["*"])
+            "aero", AeroDiscipline(**Aerodynamics.case_options(c)), promotes=["*"])
         fs = flight.add_subsystem(
             "first_stage_trajectory",
             FirstStageDiscipline(mach_grid=self.mach_grid, alpha_grid_deg=self.alpha_grid,

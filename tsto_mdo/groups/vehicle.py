@@ -195,8 +195,7 @@ class VehicleAero(om.Group):
         c = self.options["config"]
         require_aero_backend(c)
         self.add_subsystem("vehicle", Vehicle(config=c), promotes=["*"])
-        self.add_subsystem("aero", Aerodynamics(config_aero=c.aero, uncertainty=c.uncertainty, airframe=c.first_stage,
-                                                n_panels=len(c.first_stage.wing.panels)), promotes=["*"])
+        self.add_subsystem("aero", Aerodynamics(**Aerodynamics.case_options(c)), promotes=["*"])
 
     def configure(self):
         set_case_input_defaults(self, self.options["config"])

@@ -1,0 +1,105 @@
+"""Configuration enters the components through declared options and inputs only (visible
+in the N2, as in OpenAeroStruct and OpenConcept): no component of tsto_mdo.components holds
+the case config or a section of it; and the aero geometry has one builder, so the case's
+path (tsto_mdo.aero.geometry.aero_geometry_from_case, the studies' and tests' tables) and
+the model's (the Aerodynamics component, the table `tsto aero` writes) agree to the bit."""
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import openmdao.api as om
+import pytest
+
+from tsto_mdo import case as case_module
+from tsto_mdo.aero.geometry import aero_geometry_from_case
+from tsto_mdo.aero.tables import build_aero_table
+from tsto_mdo.case import load_case
+from tsto_mdo.drivers.aero_tables import aero_for_case
+from tsto_mdo.groups.mission import build_mission_problem
+from tsto_mdo.groups.vehicle import vehicle_and_aero_table, vehicle_body_shape
+
+CASES = Path(__file__).resolve().parents[1] / "cases"
+# options that still hold a case section, owned outside this change: (component class, option)
+STILL_HOLDING = {("FirstStageTrajectoryComp", "settings")}  # tsto_mdo.case.Trajectory, nested
+
+
+def _holds_case(value) -> bool:
+    """Whether an option value is (or contains) the case config or one of its sections."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return type(value).__module__ == case_module.__name__
+    if isinstance(value, (tuple, list, set)):
+        return any(_holds_case(v) for v in value)
+    if isinstance(value, dict):
+        return any(_holds_case(v) for v in value.values())
+    return False
+
+
+def _project_class(comp) -> str | None:
+    """The tsto_mdo.components class a model component is (or derives from; the mission's
+    timing mixins of components.discipline apart), None if none."""
+    for cls in type(comp).__mro__:
+        if cls.__module__.startswith("tsto_mdo.components.") and cls.__module__ != "tsto_mdo.components.discipline":
+            return cls.__name__
+    return None
+
+
+@pytest.mark.parametrize("name", ["baseline", "validation/f4_phantom"])
+def test_no_component_holds_the_case(name):
+    """Every component of the set-up mission (the baseline; the F-4 with its tails, surfaces
+    and fairings) is inspected option by option."""
+    prob = build_mission_problem(load_case(CASES / f"{name}.toml"))
+    holding, seen = set(), set()
+    for comp in prob.model.system_iter(recurse=True, typ=om.ExplicitComponent):
+        cls = _project_class(comp)
+        if cls is None:
+            continue
+        seen.add(cls)
+        holding |= {(cls, key) for key, value in comp.options.items() if _holds_case(value)}
+    assert {"GeometryComp", "UpperStageMass", "FirstStageMass", "Aerodynamics"} <= seen
+    assert holding == STILL_HOLDING
+
+
+def test_the_inspection_finds_a_case_section():
+    """The check itself: a section, a tuple of them and the config are found; numbers,
+    strings and tuples of them are not."""
+    config = load_case(CASES / "baseline.toml")
+    assert _holds_case(config) and _holds_case(config.aero) and _holds_case((1.0, config.first_stage.engine))
+    assert not any(_holds_case(v) for v in (1.0, "avl", (0.1, 0.2), ("vertical_fin",), np.ones(3)))
+
+
+@pytest.fixture(scope="module")
+def baseline_model():
+    config = load_case(CASES / "baseline.toml")
+    prob, table = vehicle_and_aero_table(config)
+    return config, prob, table
+
+
+def test_one_builder_case_and_model_geometry_agree(baseline_model):
+    """The case's AeroGeometry (case values, the case's wing rule on its own planform) and
+    the component's (the model's inputs, the geometry component's wing placement) are one
+    object: same fingerprint, every field (fuselage body and nozzle exits from the model)."""
+    config, prob, _table = baseline_model
+    aero = prob.model.aero
+    model = aero._geometry(aero._inputs)
+    exits = float(prob.get_val("first_stage:exit_area", units="m**2")[0])
+    assert exits > 0.0  # the plume relief is part of the comparison
+    case = aero_geometry_from_case(config, vehicle_body_shape(prob), nozzle_exit_area=exits)
+    assert case.fingerprint() == model.fingerprint()
+
+
+def test_one_builder_tables_identical(baseline_model):
+    """`tsto aero`'s table of the baseline (tsto_mdo.drivers.aero_tables.aero_for_case, the
+    model's component) and a table built afresh (no cache) from the case's geometry are
+    equal element by element: lift, drag, zero-lift drag and plume relief."""
+    config, prob, _table = baseline_model
+    tsto_aero, _summary, _report = aero_for_case(config)
+    exits = float(prob.get_val("first_stage:exit_area", units="m**2")[0])
+    geom = aero_geometry_from_case(config, vehicle_body_shape(prob), nozzle_exit_area=exits)
+    fresh = build_aero_table(geom, config.aero, config.uncertainty, use_cache=False)
+    np.testing.assert_array_equal(fresh.cl, tsto_aero.cl)
+    np.testing.assert_array_equal(fresh.cd, tsto_aero.cd)
+    np.testing.assert_array_equal(fresh.extra["cd0"], tsto_aero.extra["cd0"])
+    np.testing.assert_array_equal(fresh.extra["cd_plume_relief"], tsto_aero.extra["cd_plume_relief"])
+    assert np.any(fresh.extra["cd_plume_relief"] > 0.0)  # not a comparison of zeros
