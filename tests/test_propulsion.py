@@ -221,9 +221,14 @@ def test_baseline_reproduces_table_4_1():
 
 # --------------------------------------------------------------------------- component
 def _problem(engine):
+    """The component of ``engine``: its choices as options, its numbers set on the inputs."""
+    from tsto_mdo import names
     p = om.Problem()
-    p.model.add_subsystem("prop", PropulsionComp(engine=engine, stage="first_stage"), promotes=["*"])
+    p.model.add_subsystem("prop", PropulsionComp(stage="first_stage", **PropulsionComp.case_options(engine)),
+                          promotes=["*"])
     p.setup(force_alloc_complex=True)
+    for key in ("mixture_ratio", "chamber_pressure_MPa", "mass_flow_kg_s", "exit_diameter_m", "thrust_quality_factor"):
+        p.set_val(names.variable("first_stage.engine." + key), getattr(engine, key), units=names.units(key))
     return p
 
 

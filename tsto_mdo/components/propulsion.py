@@ -12,7 +12,7 @@ import openmdao.api as om
 
 from ..case import Engine
 from ..physics import propulsion as prop
-from .case_io import add_case_input
+from .case_io import add_case_input, case_choices
 
 # (output name, key in nozzle_performance, scale by engine count?)
 _OUTPUTS = (
@@ -38,11 +38,24 @@ class PropulsionComp(om.ExplicitComponent):
     summary keys' names, tsto_mdo.names)."""
 
     def initialize(self):
-        self.options.declare("engine", types=Engine, desc="tsto_mdo.case.Engine of this stage")
         self.options.declare("stage", values=("first_stage", "upper_stage"))
+        self.options.declare("fuel", default="RP-1", values=case_choices(Engine, "fuel"), desc="<stage>.engine.fuel")
+        self.options.declare("oxidizer", default="H2O2", values=case_choices(Engine, "oxidizer"),
+                             desc="<stage>.engine.oxidizer")
+        # the propellant's grade, as the fuel and oxidizer: the geometry's oxidizer density is
+        # the same grade's (components.geometry.stage_densities)
+        self.options.declare("oxidizer_concentration", types=float, default=0.9, lower=0.5, upper=1.0,
+                             desc="<stage>.engine.oxidizer_concentration: H2O2 mass fraction (ignored for LOX)")
+        self.options.declare("engine_count", types=int, default=1, lower=1, desc="<stage>.engine.count")
+
+    @staticmethod
+    def case_options(engine: Engine) -> dict:
+        """The options of a stage's ``[<stage>.engine]`` (the groups build the component with them)."""
+        return {"fuel": engine.fuel, "oxidizer": engine.oxidizer,
+                "oxidizer_concentration": float(engine.oxidizer_concentration), "engine_count": engine.count}
 
     def setup(self):
-        e, st = self.options["engine"], self.options["stage"]
+        st, e = self.options["stage"], Engine()  # the schema's defaults: a component used alone
         # short label -> variable name (the labels index _WRT and the partials below)
         self._in_names = {
             "mixture_ratio": add_case_input(self, f"{st}.engine.mixture_ratio", e.mixture_ratio,
@@ -72,7 +85,8 @@ class PropulsionComp(om.ExplicitComponent):
         every = ["mixture_ratio", "chamber_pressure", "mass_flow_per_engine", "exit_diameter", "quality_factor"]
         for name, _, _ in _OUTPUTS:
             self.declare_partials(o[name], [self._in_names[w] for w in _WRT.get(name, every)])
-        self.declare_partials(o["mass_flow"], self._in_names["mass_flow_per_engine"], val=float(e.count))
+        self.declare_partials(o["mass_flow"], self._in_names["mass_flow_per_engine"],
+                              val=float(self.options["engine_count"]))
         self.declare_partials(o["quality_factor"], self._in_names["quality_factor"], val=1.0)
 
     def _read(self, inputs):
@@ -83,9 +97,9 @@ class PropulsionComp(om.ExplicitComponent):
 
     # ------------------------------------------------------------------ helpers
     def _combustion(self, mr, pc):
-        e = self.options["engine"]
+        o = self.options
         try:
-            c = prop.combustion_properties(e.fuel, e.oxidizer, e.oxidizer_concentration, mr, pc)
+            c = prop.combustion_properties(o["fuel"], o["oxidizer"], o["oxidizer_concentration"], mr, pc)
         except (prop.PropulsionInputError, prop.CombustionError) as exc:
             raise om.AnalysisError(f"{self.pathname}: {exc}") from None
         return np.array([c.chamber_temperature, c.molar_mass, c.gamma])
@@ -98,7 +112,7 @@ class PropulsionComp(om.ExplicitComponent):
 
     def _values(self, thermo, pc, mdot, d_e, zeta):
         r = self._nozzle(thermo, pc, mdot, d_e, zeta)
-        n = self.options["engine"].count
+        n = self.options["engine_count"]
         return np.array([r[key] * (n if total else 1) for _, key, total in _OUTPUTS])
 
     # ------------------------------------------------------------------ OpenMDAO API
@@ -107,7 +121,7 @@ class PropulsionComp(om.ExplicitComponent):
         vals = self._values(self._combustion(mr, pc), pc, mdot, d_e, zeta)
         for (name, _, _), v in zip(_OUTPUTS, vals):
             outputs[self._out_names[name]] = v
-        outputs[self._out_names["mass_flow"]] = self.options["engine"].count * mdot
+        outputs[self._out_names["mass_flow"]] = self.options["engine_count"] * mdot
         outputs[self._out_names["quality_factor"]] = zeta
 
     def compute_partials(self, inputs, partials):

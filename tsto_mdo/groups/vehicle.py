@@ -46,7 +46,8 @@ class Vehicle(om.Group):
         c = self.options["config"]
         for st in STAGES:
             engine = getattr(c, st).engine
-            self.add_subsystem(f"{st}_propulsion", PropulsionComp(engine=engine, stage=st), promotes=["*"])
+            self.add_subsystem(f"{st}_propulsion", PropulsionComp(stage=st, **PropulsionComp.case_options(engine)),
+                               promotes=["*"])
         self.add_subsystem("planform", PlanformComp(n_panels=len(c.first_stage.wing.panels)), promotes=["*"])
         self.add_subsystem("geometry", GeometryComp(**GeometryComp.case_options(c)), promotes=["*"])
         self.add_subsystem("upper_stage_mass", UpperStageMass(**UpperStageMass.case_options(c)), promotes=["*"])
