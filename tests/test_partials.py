@@ -75,8 +75,11 @@ from tsto_mdo.groups.vehicle import build_vehicle_problem  # noqa: E402
 
 CASES = BASELINE.parent
 # the baseline (series, one panel), the parallel layout (an upper-stage diameter of its own)
-# and the two-panel cranked wing: three designs, so a pair zero at one by coincidence shows
-SPARSITY_CASES = ("baseline.toml", "parallel_fuselage.toml", "alternative_wing.toml")
+# and the two-panel cranked wing: three designs, so a pair zero at one by coincidence shows;
+# the F-4 (its own fuselage length, a boat-tail) and the Orbiter (its own length): the
+# geometry's branches of an existing airframe
+SPARSITY_CASES = ("baseline.toml", "parallel_fuselage.toml", "alternative_wing.toml",
+                  "validation/f4_phantom.toml", "validation/shuttle_orbiter.toml")
 SPARSITY_COMPONENTS = {"planform": lambda c: PlanformComp(n_panels=len(c.first_stage.wing.panels)),
                        "geometry": lambda c: GeometryComp(**GeometryComp.case_options(c)),
                        "upper_stage_mass": lambda c: UpperStageMass(**UpperStageMass.case_options(c)),

@@ -213,13 +213,16 @@ class GeometryComp(om.ExplicitComponent):
             deps[f"{fus}_{name}"] = length + override
             if o["layout"] == "parallel":  # the bay is the longer of the two
                 branch |= {(f"{fus}_{name}", w) for w in length if w not in nose and w != "first_stage:thrust_vac"}
-        # a boat-tail shapes the stations' areas, the volume, the wetted area and the base
-        for name in ("x", "volume", "wetted_area", "area_distribution", "base_area"):
+        if override:  # the case's length itself (the stations still follow the nose)
+            deps[fus + "_length"] = override
+        # a boat-tail shapes the stations' areas, the volume and the wetted area (not the
+        # stations), and its base diameter sets the base
+        for name in ("volume", "wetted_area", "area_distribution"):
             deps[f"{fus}_{name}"] = deps[f"{fus}_{name}"] + boattail
         if boattail:  # the boat-tail's stations move with the length
             deps[fus + "_boattail_length"] = [fus + ":boattail_length"]
             deps[fus + "_area_distribution"] += override + [w for w in length if w not in nose]
-            deps[fus + "_base_area"] = boattail
+            deps[fus + "_base_area"] = [fus + ":base_diameter"]
         return branch
 
     def _placement_dependencies(self) -> dict[str, list[str]]:
