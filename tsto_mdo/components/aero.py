@@ -25,7 +25,7 @@ from .. import names
 from ..aero.avl import LatticeGeometryError
 from ..aero.geometry import LAYOUT_CHOICES, AeroGeometry, aero_geometry, layout_choices
 from ..aero.tables import alpha_grid, build_aero_table, mach_grids
-from ..case import Aero, CaseConfig, Surface, Uncertainty
+from ..case import Aero, CaseConfig, Uncertainty, VerticalTail
 from ..physics.geometry import body_shape
 from .case_io import add_case_input, case_choices
 from .geometry import PlacementError
@@ -80,7 +80,7 @@ class Aerodynamics(om.ExplicitComponent):
         for name, kw in TABLE_SETTINGS:
             self.options.declare(name, **kw)
         self.options.declare("vt_count", types=int, default=1, lower=1, desc="first_stage.vertical_tail.count")
-        self.options.declare("vt_section", default="naca", values=case_choices(Surface, "section"),
+        self.options.declare("vt_section", default="naca", values=case_choices(VerticalTail, "section"),
                              desc="first_stage.vertical_tail.section")
         for name, what in (("surface_roles", "role"), ("surface_sections", "section"), ("surface_counts", "count")):
             self.options.declare(name, types=tuple, default=(), desc=f"first_stage.surfaces[i].{what}, per surface")
