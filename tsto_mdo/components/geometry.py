@@ -4,12 +4,12 @@ from __future__ import annotations
 import numpy as np
 import openmdao.api as om
 
-from ..case import (CaseConfig, Engine, Tanks, attached_placement_parts, misplaced_part,
+from ..case import (CaseConfig, Engine, Fuselage, Tanks, attached_placement_parts, misplaced_part,
                     tail_placement_part, wing_placement_part)
 from ..physics import geometry as geo
 from ..physics.planform import panel_stations as planform_panel_stations
 from ..physics.propellants import propellant_density
-from .case_io import add_case_input
+from .case_io import add_case_input, case_choices
 from .errors import VehicleAnalysisError
 
 STAGES = ("first_stage", "upper_stage")
@@ -80,7 +80,7 @@ class GeometryComp(om.ExplicitComponent):
         self.options.declare("boattail", types=bool, default=False,
                              desc="first_stage.fuselage.boattail_length_m > 0: a boat-tail to base_diameter_m")
         self.options.declare("wing_position_reference", default="root_trailing_edge",
-                             values=("root_trailing_edge", "mac_quarter_chord"),
+                             values=case_choices(Fuselage, "wing_position_reference"),
                              desc="first_stage.fuselage.wing_position_reference")
         self.options.declare("attached_parts", types=tuple, default=(),
                              desc="further surfaces' and fairings' (key, position [m], part, extent [m], "
