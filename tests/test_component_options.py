@@ -2,7 +2,8 @@
 in the N2, as in OpenAeroStruct and OpenConcept): no component of tsto_mdo.components holds
 the case config or a section of it; and the aero geometry has one builder, so the case's
 path (tsto_mdo.aero.geometry.aero_geometry_from_case, the studies' and tests' tables) and
-the model's (the Aerodynamics component, the table `tsto aero` writes) agree to the bit."""
+the model's (the Aerodynamics component, the table `tsto aero` writes) agree to the bit;
+numbers the components read from the case before are inputs that reach the model."""
 from __future__ import annotations
 
 import dataclasses
@@ -103,3 +104,42 @@ def test_one_builder_tables_identical(baseline_model):
     np.testing.assert_array_equal(fresh.extra["cd0"], tsto_aero.extra["cd0"])
     np.testing.assert_array_equal(fresh.extra["cd_plume_relief"], tsto_aero.extra["cd_plume_relief"])
     assert np.any(fresh.extra["cd_plume_relief"] > 0.0)  # not a comparison of zeros
+
+
+def test_former_case_reads_are_inputs_that_reach_the_model():
+    """Numbers the components read from the case config before are inputs now: set on a
+    built vehicle problem (no rebuild), they change its outputs as their equations say.
+    Eq. 2.16: l_nose = (l_nose/D) D_eq (baseline: series, D_eq = the 2.4 m fuselage);
+    Eq. 2.31: both quarter-chord points are placed from the fuselage base, so moving the
+    tail's root trailing edge 0.5 m forward shortens l_v by exactly 0.5 m."""
+    from tsto_mdo.groups.vehicle import build_vehicle_problem
+    prob = build_vehicle_problem(load_case(CASES / "baseline.toml"))
+    prob.run_model()
+    arm0 = float(prob.get_val("first_stage:vertical_tail_arm", units="m")[0])
+    prob.set_val("first_stage:fuselage:nose_length_to_diameter", 2.0)
+    prob.set_val("first_stage:vertical_tail:root_te_to_base", 0.5, units="m")
+    prob.run_model()
+    d_eq = float(prob.get_val("first_stage:fuselage_equivalent_diameter", units="m")[0])
+    assert d_eq == pytest.approx(2.4, rel=1e-12)
+    assert prob.get_val("first_stage:fuselage_nose_length", units="m")[0] == pytest.approx(2.0 * d_eq, rel=1e-12)
+    assert prob.get_val("first_stage:vertical_tail_arm", units="m")[0] == pytest.approx(arm0 - 0.5, abs=1e-9)
+
+
+def test_rudder_ratio_input_scales_the_tail_mass():
+    """Eq. 2.31 (Roskam's GD method, W_v = 0.19 (... (1 + S_r/S_v)^0.217 ...)^1.014): at a fixed
+    take-off mass, S_r/S_v from 0.2 to 0.5 multiplies the tail mass by (1.5/1.2)^(0.217 x 1.014)."""
+    from case_component import case_problem
+    from tsto_mdo.components.mass import FirstStageMass
+    config = load_case(CASES / "baseline.toml")
+    prob = case_problem(config, FirstStageMass(**FirstStageMass.case_options(config)))
+    prob.setup()
+    for name, value in (("first_stage:total_mass", 43000.0), ("first_stage:vertical_tail_area", 3.85),
+                        ("first_stage:vertical_tail_aspect_ratio", 1.26), ("first_stage:vertical_tail_taper_ratio", 0.4),
+                        ("first_stage:vertical_tail_arm", 1.35)):
+        prob.set_val(name, value)
+    tail = []
+    for ratio in (0.2, 0.5):
+        prob.set_val("first_stage:vertical_tail:rudder_to_tail_area", ratio)
+        prob.run_model()
+        tail.append(float(prob.get_val("first_stage:mass_breakdown:vertical_tail", units="kg")[0]))
+    assert tail[1] / tail[0] == pytest.approx((1.5 / 1.2) ** (0.217 * 1.014), rel=1e-12)
