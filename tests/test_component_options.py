@@ -129,6 +129,7 @@ def test_rudder_ratio_input_scales_the_tail_mass():
     """Eq. 2.31 (Roskam's GD method, W_v = 0.19 (... (1 + S_r/S_v)^0.217 ...)^1.014): at a fixed
     take-off mass, S_r/S_v from 0.2 to 0.5 multiplies the tail mass by (1.5/1.2)^(0.217 x 1.014)."""
     from case_component import case_problem
+
     from tsto_mdo.components.mass import FirstStageMass
     config = load_case(CASES / "baseline.toml")
     prob = case_problem(config, FirstStageMass(**FirstStageMass.case_options(config)))
