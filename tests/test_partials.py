@@ -3,14 +3,13 @@ the aerodynamics (finite differences inside, checked against central differences
 another step), OpenAeroStruct's ``run_test`` pattern: check_partials plus an assertion."""
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 
 import numpy as np
 import openmdao.api as om
 
 from tsto_mdo.case import load_case
-from tsto_mdo.components.aero import Aerodynamics
+from tsto_mdo.components.aero import TABLE_SETTINGS, Aerodynamics
 from tsto_mdo.components.planform import PlanformComp
 from partials_check import check_partials_declared
 
@@ -20,10 +19,11 @@ BASELINE = Path(__file__).resolve().parents[1] / "cases" / "baseline.toml"
 def test_aerodynamics_partials():
     c = load_case(BASELINE)
     # a coarse grid keeps the check small (each column is a table build)
-    aero = dataclasses.replace(c.aero, alpha_min_deg=0.0, alpha_max_deg=20.0, alpha_step_deg=5.0,
-                               mach_subsonic=(0.3, 0.9), mach_supersonic=(1.5, 5.0, 20.0))
+    grid = {"alpha_min_deg": 0.0, "alpha_max_deg": 20.0, "alpha_step_deg": 5.0,
+            "mach_subsonic": (0.3, 0.9), "mach_supersonic": (1.5, 5.0, 20.0)}
     prob = om.Problem(reports=False)
-    prob.model.add_subsystem("aero", Aerodynamics(config_aero=aero, uncertainty=c.uncertainty), promotes=["*"])
+    settings = {name: getattr(c.aero, name) for name, _kw in TABLE_SETTINGS}  # the baseline's [aero]
+    prob.model.add_subsystem("aero", Aerodynamics(**{**settings, **grid}), promotes=["*"])
     prob.setup(force_alloc_complex=False)
     prob.set_val("first_stage:fuselage_wing_root_te_to_base", 0.4, units="m")  # a placed wing: the offset has a partial
     # inside the domain of the inputs bounded below by 0 (a central difference at the bound
@@ -75,12 +75,15 @@ from tsto_mdo.groups.vehicle import build_vehicle_problem  # noqa: E402
 
 CASES = BASELINE.parent
 # the baseline (series, one panel), the parallel layout (an upper-stage diameter of its own)
-# and the two-panel cranked wing: three designs, so a pair zero at one by coincidence shows
-SPARSITY_CASES = ("baseline.toml", "parallel_fuselage.toml", "alternative_wing.toml")
+# and the two-panel cranked wing: three designs, so a pair zero at one by coincidence shows;
+# the F-4 (its own fuselage length, a boat-tail) and the Orbiter (its own length): the
+# geometry's branches of an existing airframe
+SPARSITY_CASES = ("baseline.toml", "parallel_fuselage.toml", "alternative_wing.toml",
+                  "validation/f4_phantom.toml", "validation/shuttle_orbiter.toml")
 SPARSITY_COMPONENTS = {"planform": lambda c: PlanformComp(n_panels=len(c.first_stage.wing.panels)),
-                       "geometry": lambda c: GeometryComp(config=c),
-                       "upper_stage_mass": lambda c: UpperStageMass(config=c),
-                       "mass_loop.first_stage_mass": lambda c: FirstStageMass(config=c)}
+                       "geometry": lambda c: GeometryComp(**GeometryComp.case_options(c)),
+                       "upper_stage_mass": lambda c: UpperStageMass(**UpperStageMass.case_options(c)),
+                       "mass_loop.first_stage_mass": lambda c: FirstStageMass(**FirstStageMass.case_options(c))}
 
 
 def _full_cs_jacobian(comp, h=1e-40):
@@ -135,8 +138,10 @@ def test_declared_partials_cover_the_full_jacobian(case, path):
         declared += int(mask.any())
         assert np.all(jac[~mask] == 0.0), (case, of, wrt, jac[~mask])
     assert declared < len(full)  # the pattern is sparse
+    # minimum_step: an input at 0 (the tail's trailing edge at the base) takes the step as
+    # absolute; OpenMDAO's own minimum (1e-12) is a roundoff-sized step there
     data = check_partials_declared(prob, comp, method="fd", form="central", step=1e-6, step_calc="rel_avg",
-                                   out_stream=None, compact_print=True)
+                                   minimum_step=1e-6, out_stream=None, compact_print=True)
     for (of, wrt), v in data["c"].items():
         mask = _declared_mask(comp, of, wrt, full[of, wrt].shape)
         if not mask.any():
