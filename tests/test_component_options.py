@@ -13,17 +13,16 @@ import numpy as np
 import openmdao.api as om
 import pytest
 
-from tsto_mdo import case as case_module
+from tsto_mdo import case as case_module, names
 from tsto_mdo.aero.geometry import aero_geometry_from_case
 from tsto_mdo.aero.tables import build_aero_table
 from tsto_mdo.case import load_case
+from tsto_mdo.components.first_stage_trajectory import SWEPT, TRAJECTORY_SETTINGS, FirstStageTrajectoryComp
 from tsto_mdo.drivers.aero_tables import aero_for_case
 from tsto_mdo.groups.mission import build_mission_problem
 from tsto_mdo.groups.vehicle import vehicle_and_aero_table, vehicle_body_shape
 
 CASES = Path(__file__).resolve().parents[1] / "cases"
-# options that still hold a case section, owned outside this change: (component class, option)
-STILL_HOLDING = {("FirstStageTrajectoryComp", "settings")}  # tsto_mdo.case.Trajectory, nested
 
 
 def _holds_case(value) -> bool:
@@ -58,8 +57,39 @@ def test_no_component_holds_the_case(name):
             continue
         seen.add(cls)
         holding |= {(cls, key) for key, value in comp.options.items() if _holds_case(value)}
-    assert {"GeometryComp", "UpperStageMass", "FirstStageMass", "Aerodynamics"} <= seen
-    assert holding == STILL_HOLDING
+    assert {"GeometryComp", "UpperStageMass", "FirstStageMass", "Aerodynamics", "FirstStageTrajectoryComp",
+            "UpperStageTrajectory"} <= seen
+    assert holding == set()
+
+
+@pytest.mark.parametrize("name", ["baseline", "reverse_takeoff", "boostback_2pct", "validation/f4_phantom",
+                                  "maddock_validation"])
+def test_the_trajectory_settings_round_trip(name):
+    """The first-stage trajectory's options (its case_options) and its four swept inputs at the
+    case's values give back the case's Trajectory section exactly, every key of every
+    sub-table: none is dropped or defaulted on the way (the reverse take-off, boostback and
+    air-launch cases set sub-table keys away from the schema's defaults)."""
+    config = load_case(CASES / f"{name}.toml")
+    comp = FirstStageTrajectoryComp(**FirstStageTrajectoryComp.case_options(config))
+    inputs = {names.variable("trajectory." + path): np.array([names.case_value(config.trajectory, path)])
+              for path in SWEPT}
+    assert comp.trajectory_settings(inputs) == config.trajectory
+    if name not in ("baseline", "validation/f4_phantom"):
+        assert config.trajectory != case_module.Trajectory()  # a round trip of non-default values
+
+
+def test_the_trajectory_options_cover_the_schema():
+    """Every [trajectory] leaf key (tsto_mdo.names.case_leaves) is an option named by its path
+    (sub-table dot as '_') with the schema's default, or one of the four inputs; none both."""
+    leaves = {path: default for path, default, _m, _h in names.case_leaves(case_module.Trajectory())}
+    options = {path: (name, kw["default"]) for name, path, kw in TRAJECTORY_SETTINGS}
+    assert set(options) | set(SWEPT) == set(leaves) and not set(options) & set(SWEPT)
+    assert all(name == path.replace(".", "_") and default == leaves[path]
+               for path, (name, default) in options.items())
+    comp = FirstStageTrajectoryComp()
+    assert comp.options["reentry_reference_heat_flux_kW_m2"] == 90.0  # Reentry's default
+    with pytest.raises(ValueError, match="reentry_max_aoa_deg"):  # the schema's range: 5 to 60 deg
+        FirstStageTrajectoryComp(reentry_max_aoa_deg=70.0)
 
 
 def test_the_inspection_finds_a_case_section():

@@ -10,6 +10,8 @@ import openmdao.api as om
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
+from case_component import case_problem
+
 from tsto_mdo.case import Reentry, load_case, with_overrides
 from tsto_mdo.components.first_stage_trajectory import FirstStageTrajectoryComp
 from tsto_mdo.groups.vehicle import first_stage_inputs_from_case
@@ -319,12 +321,11 @@ def test_property_completes_or_raises(baseline_inputs, angle, prop_factor):
 
 
 # ----------------------------------------------------------------------------- component
-def test_component_matches_simulation(baseline_inputs, baseline):
-    inp = baseline_inputs
-    prob = om.Problem(reports=False)
-    prob.model.add_subsystem("fs", FirstStageTrajectoryComp(
-        mach_grid=inp.aero.mach, alpha_grid_deg=inp.aero.alpha_deg, settings=inp.settings,
-        launch_elevation=inp.launch_elevation), promotes=["*"])
+def _component(config, inp) -> om.Problem:
+    """The component as the mission builds it (options from the case by ``case_options``, its
+    case inputs' defaults from the case), set up and fed the values of ``inp``."""
+    comp = FirstStageTrajectoryComp(**FirstStageTrajectoryComp.case_options(config))
+    prob = case_problem(config, comp, name="fs")
     prob.setup()
     for k, v in {"first_stage:dry_mass": inp.dry_mass, "first_stage:propellant_mass": inp.propellant_mass,
                  "upper_stage:total_mass": inp.upper_stage_mass, "first_stage:thrust_vac": inp.thrust.thrust_vac,
@@ -333,6 +334,11 @@ def test_component_matches_simulation(baseline_inputs, baseline):
                  "first_stage:wing_le_radius": inp.nose_radius, "aero:CL": inp.aero.cl,
                  "aero:CD": inp.aero.cd, "aero:CD_plume_relief": inp.aero.extra["cd_plume_relief"]}.items():
         prob.set_val(k, v)
+    return prob
+
+
+def test_component_matches_simulation(config, baseline_inputs, baseline):
+    prob = _component(config, baseline_inputs)
     prob.run_model()
     assert prob.get_val("staging:velocity")[0] == pytest.approx(baseline.staging.velocity, rel=1e-9)
     assert prob.get_val("return:downrange_at_landing", units="km")[0] == pytest.approx(
@@ -340,3 +346,17 @@ def test_component_matches_simulation(baseline_inputs, baseline):
     # finite-difference partial of the staging velocity w.r.t. propellant is positive
     j = prob.compute_totals(of=["staging:velocity"], wrt=["first_stage:propellant_mass"])
     assert j[("staging:velocity", "first_stage:propellant_mass")][0, 0] > 0.0
+
+
+def test_a_case_trajectory_key_reaches_the_option_and_the_flight(config, baseline_inputs, baseline):
+    """``trajectory.reentry.max_load_factor`` set in a case is the component's option
+    ``reentry_max_load_factor`` (case_options), and the flight holds it: the load-limited return
+    (tsto_mdo.case.Reentry) lowers alpha wherever the pull-out would pull more, so the peak
+    load factor, 18 g free (tests/test_load_limit.py), is the 10 g cap to 0.1 % (the
+    tolerance of tests/test_load_limit.py's history check)."""
+    capped = with_overrides(config, {"trajectory.reentry.max_load_factor": 10.0})
+    prob = _component(capped, baseline_inputs)
+    assert prob.model.fs.options["reentry_max_load_factor"] == 10.0
+    prob.run_model()
+    assert baseline.ret["max_load_factor"] > 15.0  # the cap binds
+    assert prob.get_val("return:max_load_factor")[0] == pytest.approx(10.0, rel=1e-3)

@@ -11,17 +11,28 @@ see ``case.Trajectory.rtol``), small enough to stay on one side of a segment-str
 change (e.g. a re-entry phase appearing or vanishing) for most points.
 ``returns_to_runway`` is a 0/1 flag without a derivative; use ``downrange_at_landing``
 as the constraint.
+
+Configuration enters as declared options and inputs only (visible in the N2). The four
+``[trajectory]`` keys a designer sweeps (``SWEPT``) are inputs named by their case key;
+every other key of the schema (tsto_mdo.case.Trajectory and its sub-tables) is an option
+(``TRAJECTORY_SETTINGS``) named by its path under ``[trajectory]`` with the sub-table's dot
+written ``_`` (``trajectory.reentry.max_aoa_deg`` -> option ``reentry_max_aoa_deg``), with the
+schema's default, type and range. ``compute`` reassembles the ``Trajectory`` value object
+from both. Further keys stay options: each input adds one flight to every linearisation of
+the finite-difference block it sits in (tsto_mdo.groups.mission).
 """
 from __future__ import annotations
 
 import dataclasses
+import typing
 
 import numpy as np
 import openmdao.api as om
 
 from .. import names
 from ..aero.table import AeroTable
-from ..case import Trajectory
+from ..aero.tables import alpha_grid, mach_grids
+from ..case import CaseConfig, Trajectory
 from ..trajectory.first_stage import FirstStageInputs, simulate_first_stage
 from ..trajectory.states import StageThrust
 from .case_io import add_case_input
@@ -46,26 +57,93 @@ _STAGING = {"time_s": ("time", "s", 160.0, 1.0), "altitude_km": ("altitude", "m"
             "flight_path_angle_deg": ("flight_path_angle", "rad", 1.3, 1.0),
             "downrange_km": ("downrange", "m", 3e4, 1e4)}
 
+# the [trajectory] keys (paths under it) that are inputs: the ones a designer sweeps or optimises
+SWEPT = ("staging_flight_path_angle_deg", "boostback.reserve_fraction", "ascent.pullup_delay_s",
+         "ascent.pullup_extra_aoa_deg")
+
+
+def _option_kwargs(path: str, default, meta: dict, hint) -> dict:
+    """declare() arguments of the option of [trajectory] key ``path``: the schema's default,
+    its type or allowed values, its range, and a description naming the case key."""
+    kw = {"default": default, "desc": f"trajectory.{path} (tsto_mdo.case.Trajectory)"}
+    if typing.get_origin(hint) is typing.Literal:
+        kw["values"] = typing.get_args(hint)
+        return kw
+    kw["types"] = (int, float) if hint is float else hint
+    if hint is not bool:
+        kw.update(lower=meta.get("lo"), upper=meta.get("hi"))
+        if meta.get("lo") is not None or meta.get("hi") is not None:
+            kw["desc"] += f", in [{meta.get('lo')}, {meta.get('hi')}]" + (" (lower bound excluded)"
+                                                                         if meta.get("lo_open") else "")
+    return kw
+
+
+def _trajectory_settings() -> tuple[tuple[str, str, dict], ...]:
+    """(option name, path under [trajectory], declare() arguments) of every key of the
+    Trajectory schema but the inputs (``SWEPT``), walked as the case loader walks it."""
+    out = [(path.replace(".", "_"), path, _option_kwargs(path, default, meta, hint))
+           for path, default, meta, hint in names.case_leaves(Trajectory()) if path not in SWEPT]
+    assert len({name for name, _p, _kw in out}) == len(out), "two trajectory keys flatten to one option name"
+    return tuple(out)
+
+
+TRAJECTORY_SETTINGS = _trajectory_settings()
+
+
+def _assemble(cls: type, values: dict, prefix: str = ""):
+    """The schema dataclass ``cls`` (a section, its sub-tables nested) from its leaf values by
+    key path (``{"reentry.max_aoa_deg": 40.0, ...}``)."""
+    hints = typing.get_type_hints(cls)
+    kw = {}
+    for f in dataclasses.fields(cls):
+        path = prefix + f.name
+        is_section = isinstance(hints[f.name], type) and dataclasses.is_dataclass(hints[f.name])
+        kw[f.name] = _assemble(hints[f.name], values, path + ".") if is_section else values[path]
+    return cls(**kw)
+
+
+def trajectory_options(settings: Trajectory) -> dict:
+    """The component's options of a ``Trajectory`` section (all its keys but ``SWEPT``)."""
+    return {name: names.case_value(settings, path) for name, path, _kw in TRAJECTORY_SETTINGS}
+
 
 class FirstStageTrajectoryComp(om.ExplicitComponent):
     """First-stage flight from brake release to standstill; see
     :func:`tsto_mdo.trajectory.first_stage.simulate_first_stage`.
 
     Inputs are named as the vehicle model's outputs and the case's keys, outputs as the
-    summary keys ``staging.*``, ``first_stage.delta_v_m_s.*``, ``return.*``.
+    summary keys ``staging.*``, ``first_stage.delta_v_m_s.*``, ``return.*``. Options: the aero
+    table's grids, the runway altitude and the trajectory settings (``TRAJECTORY_SETTINGS``);
+    :meth:`case_options` gives them from a case.
     """
 
     def initialize(self):
         self.options.declare("mach_grid", types=np.ndarray, desc="aero table Mach grid (nM,)")
         self.options.declare("alpha_grid_deg", types=np.ndarray, desc="aero table alpha grid (nA,)")
-        self.options.declare("settings", types=Trajectory, default=Trajectory(),
-                             desc="trajectory settings of the case (tsto_mdo.case.Trajectory)")
-        self.options.declare("launch_elevation", types=float, default=0.0, desc="runway altitude [m]")
+        self.options.declare("launch_elevation", types=float, default=0.0,
+                             desc="runway altitude [m] (mission.launch_site.elevation_m)")
+        for name, _path, kw in TRAJECTORY_SETTINGS:
+            self.options.declare(name, **kw)
         self.last_run = None
+
+    @staticmethod
+    def case_options(config: CaseConfig) -> dict:
+        """The options of a case (the mission group builds the component with them); the
+        grids are those of the case's aero table (tsto_mdo.aero.tables, as Aerodynamics)."""
+        m_sub, m_sup = mach_grids(config.aero)
+        return {"mach_grid": np.concatenate([m_sub, m_sup]), "alpha_grid_deg": alpha_grid(config.aero),
+                "launch_elevation": float(config.mission.launch_site.elevation_m),
+                **trajectory_options(config.trajectory)}
+
+    def trajectory_settings(self, inputs) -> Trajectory:
+        """The flight's ``Trajectory``: the options, and the inputs of the ``SWEPT`` keys."""
+        values = {path: self.options[name] for name, path, _kw in TRAJECTORY_SETTINGS}
+        values.update({path: float(inputs[names.variable("trajectory." + path)][0]) for path in SWEPT})
+        return _assemble(Trajectory, values)
 
     def setup(self):
         nm, na = self.options["mach_grid"].size, self.options["alpha_grid_deg"].size
-        st = self.options["settings"]
+        default = Trajectory()  # the schema's; the groups set the case's (case_io)
         self.add_input("first_stage:dry_mass", 7000.0, units="kg")
         add_case_input(self, "first_stage.propellant_mass_kg", 30000.0)
         self.add_input("upper_stage:total_mass", 6500.0, units="kg")
@@ -79,10 +157,8 @@ class FirstStageTrajectoryComp(om.ExplicitComponent):
         self.add_input("aero:CD", np.full((nm, na), 0.05), desc="CD(Mach, alpha)")
         self.add_input("aero:CD_plume_relief", np.zeros(nm),
                        desc="base drag the plume takes away while the engines run, per Mach")
-        add_case_input(self, "trajectory.staging_flight_path_angle_deg", st.staging_flight_path_angle_deg)
-        add_case_input(self, "trajectory.boostback.reserve_fraction", st.boostback.reserve_fraction)
-        add_case_input(self, "trajectory.ascent.pullup_delay_s", st.ascent.pullup_delay_s)
-        add_case_input(self, "trajectory.ascent.pullup_extra_aoa_deg", st.ascent.pullup_extra_aoa_deg)
+        for path in SWEPT:
+            add_case_input(self, "trajectory." + path, names.case_value(default, path))
         add_case_input(self, "uncertainty.atmospheric_density", 1.0)
         for key, (_attr, units, val, ref) in _STAGING.items():
             self.add_output(names.variable("staging." + key), val, units=units, ref=ref)
@@ -95,14 +171,7 @@ class FirstStageTrajectoryComp(om.ExplicitComponent):
     def compute(self, inputs, outputs):
         o = self.options
         x = lambda name: float(inputs[name][0])  # noqa: E731
-        st = dataclasses.replace(
-            o["settings"],
-            staging_flight_path_angle_deg=x("trajectory:staging_flight_path_angle"),
-            boostback=dataclasses.replace(o["settings"].boostback,
-                                          reserve_fraction=x("trajectory:boostback:reserve_fraction")),
-            ascent=dataclasses.replace(o["settings"].ascent,
-                                       pullup_delay_s=x("trajectory:ascent:pullup_delay"),
-                                       pullup_extra_aoa_deg=x("trajectory:ascent:pullup_extra_aoa")))
+        st = self.trajectory_settings(inputs)
         table = AeroTable(mach=o["mach_grid"], alpha_deg=o["alpha_grid_deg"],
                           cl=np.array(inputs["aero:CL"]), cd=np.array(inputs["aero:CD"]),
                           s_ref=x("aero:reference_area"),

@@ -39,11 +39,9 @@ import importlib.util
 from pathlib import Path
 from typing import Any, NamedTuple
 
-import numpy as np
 import openmdao.api as om
 
 from .. import names
-from ..aero.tables import alpha_grid, mach_grids
 from ..case import CaseConfig, CaseError
 from ..components.aero import Aerodynamics
 from ..components.case_io import case_input_keys, set_case_input_defaults
@@ -109,9 +107,6 @@ class Mission(om.Group):
     def setup(self):
         c = self.options["config"]
         require_aero_backend(c)
-        m_sub, m_sup = mach_grids(c.aero)
-        self.mach_grid = np.concatenate([m_sub, m_sup])
-        self.alpha_grid = alpha_grid(c.aero)
         coupled_q = c.model.couple_dive_pressure
 
         veh = self.add_subsystem("vehicle", VehicleDiscipline(config=c), promotes=["*"])
@@ -119,10 +114,7 @@ class Mission(om.Group):
         aero = flight.add_subsystem(
             "aero", AeroDiscipline(**Aerodynamics.case_options(c)), promotes=["*"])
         fs = flight.add_subsystem(
-            "first_stage_trajectory",
-            FirstStageDiscipline(mach_grid=self.mach_grid, alpha_grid_deg=self.alpha_grid,
-                                     settings=c.trajectory,
-                                     launch_elevation=float(c.mission.launch_site.elevation_m)),
+            "first_stage_trajectory", FirstStageDiscipline(**FirstStageTrajectoryComp.case_options(c)),
             promotes=["*"])
         flight.approx_totals(**FIRST_STAGE_APPROX)
         if coupled_q:  # second cycle: q_L of Eq. 2.30 = the trajectory's maximum q
