@@ -18,12 +18,13 @@ every other key of the schema (tsto_mdo.case.Trajectory and its sub-tables) is a
 (``TRAJECTORY_SETTINGS``) named by its path under ``[trajectory]`` with the sub-table's dot
 written ``_`` (``trajectory.reentry.max_aoa_deg`` -> option ``reentry_max_aoa_deg``), with the
 schema's default, type and range. ``compute`` reassembles the ``Trajectory`` value object
-from both. Further keys stay options: each input adds one flight to every linearisation of
-the finite-difference block it sits in (tsto_mdo.groups.mission).
+from both. The other keys are not made inputs: each input adds one flight to every
+linearisation of the finite-difference block it sits in (tsto_mdo.groups.mission).
 """
 from __future__ import annotations
 
 import dataclasses
+import functools
 import typing
 
 import numpy as np
@@ -69,7 +70,7 @@ def _option_kwargs(path: str, default, meta: dict, hint) -> dict:
     if typing.get_origin(hint) is typing.Literal:
         kw["values"] = typing.get_args(hint)
         return kw
-    kw["types"] = (int, float) if hint is float else hint
+    kw["types"] = (int, float) if hint is float else typing.get_origin(hint) or hint
     if hint is not bool:
         kw.update(lower=meta.get("lo"), upper=meta.get("hi"))
         if meta.get("lo") is not None or meta.get("hi") is not None:
@@ -80,26 +81,31 @@ def _option_kwargs(path: str, default, meta: dict, hint) -> dict:
 
 def _trajectory_settings() -> tuple[tuple[str, str, dict], ...]:
     """(option name, path under [trajectory], declare() arguments) of every key of the
-    Trajectory schema but the inputs (``SWEPT``), walked as the case loader walks it."""
+    Trajectory schema but the inputs (``SWEPT``), by the schema walk of tsto_mdo.names."""
     out = [(path.replace(".", "_"), path, _option_kwargs(path, default, meta, hint))
            for path, default, meta, hint in names.case_leaves(Trajectory()) if path not in SWEPT]
-    assert len({name for name, _p, _kw in out}) == len(out), "two trajectory keys flatten to one option name"
+    if len({name for name, _p, _kw in out}) != len(out):
+        raise TypeError("two [trajectory] keys flatten to one option name; rename one in tsto_mdo.case")
     return tuple(out)
 
 
 TRAJECTORY_SETTINGS = _trajectory_settings()
 
 
+@functools.cache
+def _fields(cls: type) -> tuple[tuple[str, type | None], ...]:
+    """(field name, its section class or None for a leaf) of a schema dataclass; cached: the
+    type hints are evaluated from strings, ~9/10 of an uncached assembly's time."""
+    hints = typing.get_type_hints(cls)
+    return tuple((f.name, hints[f.name] if isinstance(hints[f.name], type) and dataclasses.is_dataclass(
+        hints[f.name]) else None) for f in dataclasses.fields(cls))
+
+
 def _assemble(cls: type, values: dict, prefix: str = ""):
     """The schema dataclass ``cls`` (a section, its sub-tables nested) from its leaf values by
     key path (``{"reentry.max_aoa_deg": 40.0, ...}``)."""
-    hints = typing.get_type_hints(cls)
-    kw = {}
-    for f in dataclasses.fields(cls):
-        path = prefix + f.name
-        is_section = isinstance(hints[f.name], type) and dataclasses.is_dataclass(hints[f.name])
-        kw[f.name] = _assemble(hints[f.name], values, path + ".") if is_section else values[path]
-    return cls(**kw)
+    return cls(**{name: _assemble(sub, values, f"{prefix}{name}.") if sub else values[prefix + name]
+                  for name, sub in _fields(cls)})
 
 
 def trajectory_options(settings: Trajectory) -> dict:
