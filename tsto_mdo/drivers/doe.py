@@ -3,8 +3,9 @@
 A case file's ``[doe]`` table names the factors, the generator and the outputs. Built on
 OpenMDAO: the plan comes from its generators (``FullFactorialGenerator``,
 ``LatinHypercubeGenerator`` -- needs the ``pydoe`` package -- or an explicit list), each
-case runs through an ``om.DOEDriver`` with a ``ListGenerator`` and is recorded by an
-``om.SqliteRecorder``.
+case runs through the driver of :mod:`tsto_mdo.drivers.doe_driver` and is recorded by an
+``om.SqliteRecorder`` with its own success flag (OpenMDAO 3.45's ``om.DOEDriver`` records
+every case as a success: docs/architecture.md).
 
 Factors (``[[doe.factors]] name = ...``)
   * a scalar case key, dotted as in the case file: ``trajectory.staging_flight_path_angle_deg``,
@@ -14,7 +15,7 @@ Factors (``[[doe.factors]] name = ...``)
     ``uncertainty.first_stage_dry_mass``, ``mission.launch_site.latitude_deg``,
     ``mission.payload_mass_kg`` ... Keys that are model inputs
     (:func:`.doe_plan.input_for_key`: the Mission's case inputs, asked of the model) are
-    set by the DOEDriver on one problem (the [uncertainty] factors and the thrust quality factors
+    set by the driver on one problem (the [uncertainty] factors and the thrust quality factors
     among them); any other key (launch elevation, fuselage layout, ...) changes options of
     the model, so the problem
     is rebuilt per distinct value from ``with_overrides`` (cases are grouped so that each
@@ -44,8 +45,9 @@ A closed sweep whose optimizer is not installed is refused before its first poin
 
 Parallel: ``--procs N`` re-launches the sweep under ``mpirun -n N``
 (:mod:`tsto_mdo.drivers.doe_worker`). Each rank builds its own problems on
-``MPI.COMM_SELF`` and runs its round-robin share of the pending cases; when petsc4py is
-importable, OpenMDAO's own ``run_parallel=True`` distribution is used instead.
+``MPI.COMM_SELF`` and runs its round-robin share of the pending cases (case i on rank
+i % N, the distribution of OpenMDAO's ``DOEDriver(run_parallel=True)``, which would need
+PETSc).
 
 Where each part lives (none of these imports this module):
   * :mod:`tsto_mdo.drivers.doe_plan`: the plan (factor checks, generators, :func:`case_id`,
@@ -57,7 +59,8 @@ Where each part lives (none of these imports this module):
     :class:`MpiRunError`. Each rank runs :mod:`tsto_mdo.drivers.doe_worker`.
   * :mod:`tsto_mdo.drivers.doe_report`: :class:`DoeResult`, results.csv and the text report.
   * :mod:`tsto_mdo.drivers.doe_close`: sweeps of closed designs (``each_case = "close"``).
-  * here: running the cases (the DOEDriver, :func:`run_group`, :func:`run_cases`), the
+  * :mod:`tsto_mdo.drivers.doe_driver`: the driver and recorder of one structure group's cases.
+  * here: running the cases (:func:`run_group`, :func:`run_cases`), the
     progress bar and :func:`run_doe`, which ties the parts together.
 """
 from __future__ import annotations
@@ -80,64 +83,6 @@ from .doe_report import DoeResult, check_outputs, write_csv
 
 
 # --------------------------------------------------------------------------- running
-class _SweepDriver:
-    """Factory of a DOEDriver subclass (OpenMDAO imported lazily)."""
-
-    @staticmethod
-    def make(generator, on_case=None, **options):
-        import openmdao.api as om
-
-        class SweepDriver(om.DOEDriver):
-            """DOEDriver that reports each case and never records an interrupted one.
-
-            OpenMDAO's recording context records on exit even when a KeyboardInterrupt
-            unwinds it, with the previous case's success flag: that would store a
-            half-computed case as done, so an interrupt suppresses that record and the case
-            re-runs on resume.
-            """
-
-            def _run_solve_nonlinear(self):
-                try:
-                    return super()._run_solve_nonlinear()
-                except TypeError as exc:  # the machine's OSError, masked by OpenMDAO (doe_failures)
-                    original = unmasked(exc)
-                    if original is exc:
-                        raise
-                    raise original from None
-                except Exception:
-                    raise
-                except BaseException:
-                    self._sweep_interrupted = True
-                    raise
-
-            def record_iteration(self):
-                if getattr(self, "_sweep_interrupted", False):
-                    return
-                super().record_iteration()
-
-            def _get_recorder_metadata(self, case_name):
-                # OpenMDAO 3.45's DOEDriver no longer passes its success flag and message to
-                # the recorder (every case would read success=1): put them back
-                meta = super()._get_recorder_metadata(case_name)
-                meta.update(getattr(self, "_metadata", None) or {})
-                return meta
-
-            def run(self):
-                # the model's state right after set-up: every case starts from it, so that a
-                # case's result does not depend on which cases ran before it on this process
-                # (the nonlinear solvers start from the current outputs)
-                self._sweep_start = self._problem().model._outputs.asarray().copy()
-                return super().run()
-
-            def _run_case(self, case):
-                self._problem().model._outputs.set_val(self._sweep_start)
-                super()._run_case(case)
-                if on_case is not None:
-                    on_case(bool(self._metadata.get("success", 0)))
-
-        return SweepDriver(generator, **options)
-
-
 def _record_names() -> list[str]:
     return sorted({names.variable(names.SUMMARY_ECHOES.get(k, k)) for k in OUTPUTS})
 
@@ -157,29 +102,24 @@ def _group(resolved: list[ResolvedCase]) -> "OrderedDict[str, list[ResolvedCase]
     return groups
 
 
-def run_group(cases: list[ResolvedCase], sql_path: Path, *, comm=None, parallel: bool = False,
-              on_case=None) -> None:
-    """Run cases of one structure through a DOEDriver(ListGenerator), recorded to ``sql_path``.
-
-    ``parallel``: OpenMDAO's ``run_parallel=True`` on ``comm`` (needs petsc4py); the cases
-    are then spread over the ranks by OpenMDAO (case i on rank i % size).
-    """
-    import openmdao.api as om
+def run_group(cases: list[ResolvedCase], sql_path: Path, *, comm=None, on_case=None) -> None:
+    """Run cases of one structure, one recorded driver case each, to ``sql_path``
+    (:class:`~tsto_mdo.drivers.doe_driver.SweepDriver`; ``comm``: the problem's communicator)."""
+    from .doe_driver import OutcomeRecorder, SweepDriver
     config = cases[0].structure_config
     prob = _build_problem(config, comm)
     keys = sorted(cases[0].inputs)
-    for key in keys:
+    for key in keys:  # recorded with each case as its design variables, as a DOE records them
         prob.model.add_design_var(names.variable(key), units=names.units(key))
-    generator = om.ListGenerator([[(names.variable(k), c.inputs[k]) for k in keys] for c in cases])
-    options = {"run_parallel": True, "procs_per_model": 1} if parallel else {}
-    driver = prob.driver = _SweepDriver.make(generator, on_case=on_case, **options)
+    driver = prob.driver = SweepDriver([[(names.variable(k), c.inputs[k], names.units(k)) for k in keys]
+                                        for c in cases], on_case=on_case)
     ro = driver.recording_options
     ro["includes"] = _record_names()
     ro["record_inputs"] = True
     ro["record_outputs"] = True
     ro["record_desvars"] = True
     ro["record_objectives"] = ro["record_constraints"] = ro["record_responses"] = False
-    driver.add_recorder(om.SqliteRecorder(str(sql_path), record_viewer_data=False))
+    driver.add_recorder(OutcomeRecorder(str(sql_path), record_viewer_data=False))
     prob.setup(check=False)
     prob.run_driver()
     prob.cleanup()
@@ -198,7 +138,7 @@ def run_cases(config: CaseConfig, planned: list[PlannedCase], records: Path, att
     for r in failed_setup:
         if on_setup_failure:
             on_setup_failure(r)
-    if config.doe.each_case != "evaluate":  # one optimisation per point, not a DOEDriver
+    if config.doe.each_case != "evaluate":  # one optimisation per point, not a sweep driver
         from .doe_close import closure_guidance, run_closed_cases
         run_closed_cases([r for r in resolved if not r.error], records, attempt, rank=rank, on_case=on_case,
                          comm=comm, guidance=closure_guidance(config.doe), outputs=tuple(OUTPUTS))
@@ -221,21 +161,6 @@ def run_cases(config: CaseConfig, planned: list[PlannedCase], records: Path, att
                 if on_setup_failure:
                     on_setup_failure(c)
     return failed_setup
-
-
-def run_cases_parallel(config: CaseConfig, planned: list[PlannedCase], records: Path, attempt: str,
-                       comm) -> None:
-    """All ranks together, OpenMDAO's run_parallel=True (used when petsc4py is importable)."""
-    resolved = [resolve_case(config, p) for p in planned]
-    for g, (skey, cases) in enumerate(_group([r for r in resolved if not r.error]).items()):
-        stem = f"{attempt}-g{g:03d}-{skey}-par"
-        sql = records / f"{stem}.sql"
-        if comm.rank == 0:
-            _write_json_atomic(records / f"{stem}.json",
-                               {"ids": [c.planned.case_id for c in cases], "mode": "parallel",
-                                "size": comm.size, "files": [f"{sql.name}_{r}" for r in range(comm.size)]})
-        comm.Barrier()
-        run_group(cases, sql, comm=comm, parallel=True)
 
 
 # --------------------------------------------------------------------------- progress

@@ -114,8 +114,8 @@ def read_records(records: Path) -> dict[str, CaseRecord]:
             meta = json.loads(side.read_text())
         except (OSError, json.JSONDecodeError):
             continue
-        ids, size = meta["ids"], meta.get("size", 1)
-        for r, fname in enumerate(meta["files"]):
+        ids = meta["ids"]
+        for fname in meta["files"]:
             path = records / fname
             if not path.is_file():
                 continue
@@ -125,11 +125,10 @@ def read_records(records: Path) -> dict[str, CaseRecord]:
             except Exception:  # a file cut short before its metadata: it holds no case
                 continue
             for name in case_names:
-                k = _parse_counter(name)
-                idx = k if meta.get("mode") != "parallel" else r + k * size
-                if idx >= len(ids):
+                k = _parse_counter(name)  # record k of a file is its side file's k-th id
+                if k >= len(ids):
                     continue
-                cid = ids[idx]
+                cid = ids[k]
                 if cid in out and not out[cid].environment:
                     continue  # first record wins (a duplicate: a retry, or two runs racing)
                 case = reader.get_case(name)

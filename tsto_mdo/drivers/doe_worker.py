@@ -1,13 +1,9 @@
 """MPI entry of `tsto doe --procs N`: ``mpirun -n N python -m tsto_mdo.drivers.doe_worker OUT ATTEMPT``.
 
 Every rank reads the sweep plan (``OUT/sweep.json``) and the pending case ids of this
-attempt (``OUT/pending-ATTEMPT.json``, written by the launching process), then either
-
-* petsc4py importable: all ranks run each structure group together through OpenMDAO's
-  ``DOEDriver(run_parallel=True)`` (case i on rank i % N), or
-* otherwise (OpenMDAO refuses to set up a parallel DOE without PETSc): each rank takes its
-  round-robin share ``pending[rank::N]``, builds its own problems on ``MPI.COMM_SELF`` and
-  records to its own SQLite files.
+attempt (``OUT/pending-ATTEMPT.json``, written by the launching process), takes its
+round-robin share ``pending[rank::N]``, builds its own problems on ``MPI.COMM_SELF`` and
+records to its own SQLite files (no PETSc needed: the ranks share nothing while they run).
 
 The launching process reads all files together afterwards (:func:`tsto_mdo.drivers.doe_records.read_records`).
 
@@ -27,14 +23,6 @@ from pathlib import Path
 # the process helpers, in their own module (the launcher uses them too); re-exported here
 from .processes import die_with_parent, hostname, is_running, process_info, watch_parent  # noqa: F401
 from ..outdir import atomic_write_text
-
-
-def _petsc_available() -> bool:
-    try:
-        import petsc4py  # noqa: F401
-    except ImportError:
-        return False
-    return True
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -60,7 +48,7 @@ def _run(job: dict, out: Path, attempt: str, comm) -> int:
     from mpi4py import MPI
 
     from ..case import load_case
-    from .doe import run_cases, run_cases_parallel
+    from .doe import run_cases
     from .doe_plan import PlannedCase
 
     config = load_case(job["source"] if job["source"] else job["raw_config"])
@@ -68,9 +56,6 @@ def _run(job: dict, out: Path, attempt: str, comm) -> int:
     # factor problem up on COMM_WORLD, which needs PETSc)
     pending = [PlannedCase(**c) for c in job["cases"]]
     records = out / "records"
-    if _petsc_available() and comm.size > 1 and config.doe.each_case == "evaluate":
-        run_cases_parallel(config, pending, records, attempt, comm)
-        return 0
     share = pending[comm.rank::comm.size]
     failures = {}
     run_cases(config, share, records, attempt, rank=comm.rank, size=comm.size, comm=MPI.COMM_SELF,
