@@ -1,7 +1,7 @@
 """What the optimizer drivers rely on in OpenMDAO, checked by behaviour.
 
 tsto_mdo/optimizer_drivers.py uses OpenMDAO's public API and the hooks of its driver template,
-plus the one private member listed in OPENMDAO_PRIVATE with the reason. Each test here fails
+plus any private member listed in OPENMDAO_PRIVATE with the reason (none). Each test here fails
 if a new OpenMDAO changes what the drivers count on (not merely a name), before an
 optimisation silently misbehaves; pyproject.toml therefore pins no upper version."""
 from __future__ import annotations
@@ -95,9 +95,10 @@ def test_design_variables_go_in_with_openmdaos_own_scaling():
     assert cl == pytest.approx([0.4]) and cu == pytest.approx([optimizer_drivers.INF])
 
 
-def test_the_private_model_run_runs_the_model_once_and_passes_failures_on():
-    """Driver._run_solve_nonlinear (OPENMDAO_PRIVATE): one model run per call, counted in the
-    public driver.result.model_evals; the model's AnalysisError reaches the caller as it is."""
+def test_the_model_run_runs_the_model_once_and_passes_failures_on():
+    """One model run per call (System.run_solve_nonlinear), counted in the public
+    driver.result.model_evals (DriverResult.track_stats); the model's AnalysisError reaches
+    the caller as it is."""
     prob, comp = _problem()
     d = prob.driver
     runs, evals = comp.runs, d.result.model_evals

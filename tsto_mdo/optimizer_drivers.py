@@ -51,12 +51,15 @@ What of OpenMDAO is used. Public: ``Problem.set_val`` / ``compute_totals`` (desi
 in, derivatives out, driver-scaled), ``System.get_design_vars`` / ``get_constraints`` /
 ``get_objectives`` (their metadata: names, sizes, ``scaler``/``adder``), ``Driver.autoscaler``
 (scaled bounds), ``get_design_var_values`` / ``get_objective_values`` /
-``get_constraint_values``, ``supports``, ``options``, and ``openmdao.core.driver.RecordingDebugging``
-(the context in which OpenMDAO's own drivers run and record one iteration). The extension
-points of OpenMDAO's driver template (``openmdao scaffold --base=Driver``): ``run``,
-``_setup_driver`` (where the driver keeps its problem), ``_get_name``. One private member
-remains, in :data:`OPENMDAO_PRIVATE`, with the reason no public path exists; tests on
-behaviour (tests/test_optimize_internals.py) fail if it changes.
+``get_constraint_values``, ``supports``, ``options``, ``System.run_solve_nonlinear`` (one
+model run), ``openmdao.core.driver.DriverResult.track_stats`` (the decorator that counts a
+driver's model runs in ``driver.result.model_evals``, as OpenMDAO's own drivers count them)
+and ``openmdao.core.driver.RecordingDebugging`` (the context in which OpenMDAO's own drivers
+run and record one iteration). The extension points of OpenMDAO's driver template
+(``openmdao scaffold --base=Driver``): ``run``, ``_setup_driver`` (where the driver keeps its
+problem), ``_get_name``. No private member of OpenMDAO is used (:data:`OPENMDAO_PRIVATE` is
+empty); tests on behaviour (tests/test_optimize_internals.py) fail if what the drivers count
+on changes.
 """
 from __future__ import annotations
 
@@ -64,16 +67,11 @@ import weakref
 
 import numpy as np
 import openmdao.api as om
-from openmdao.core.driver import Driver, RecordingDebugging
+from openmdao.core.driver import Driver, DriverResult, RecordingDebugging
 
-# (class, member, why no public path exists). tests/test_optimize_internals.py checks each by
-# what it does.
-OPENMDAO_PRIVATE = (
-    (Driver, "_run_solve_nonlinear",
-     "runs the model once for the driver, counted in the public driver.result.model_evals; "
-     "the public Problem.run_model is the user's entry point: each call records the model's "
-     "options to every recorder again and is not counted as the driver's evaluation"),
-)
+# (class, member, why no public path exists) of each private OpenMDAO member used: none.
+# tests/test_optimize_internals.py fails if the source uses one that is not listed.
+OPENMDAO_PRIVATE: tuple[tuple[type, str, str], ...] = ()
 
 INF = 1e20  # IPOPT's and pyOptSparse's "no bound" (IPOPT's nlp_{lower,upper}_bound_inf: +-1e19)
 # a design variable closer to 0 than this fraction of its scaled range has no usable relative
@@ -160,9 +158,12 @@ class _ModelDriver(Driver):
             prob.set_val(name, full, units=meta["units"])
             i += n
 
+    @DriverResult.track_stats(kind="model")
     def _run_model(self) -> None:
-        """One model run; AnalysisError if the model cannot be analysed there."""
-        self._run_solve_nonlinear()
+        """One model run, counted in ``result.model_evals``; AnalysisError if the model cannot
+        be analysed there. (Not Problem.run_model, the user's entry point: each call records
+        the model's options to every recorder again.)"""
+        self._prob().model.run_solve_nonlinear()
 
     def _values(self) -> tuple[float, np.ndarray]:
         f = float(np.atleast_1d(self.get_objective_values()[self._obj])[0])

@@ -99,17 +99,27 @@ class MassLoop(om.Group):
                                              + inputs["takeoff_mass.upper_stage:total_mass"])
 
 
+def _mass_loop(prob: om.Problem, path: str) -> MassLoop:
+    """The :class:`MassLoop` of the Vehicle group at ``path`` ("": the model), by OpenMDAO's
+    public ``system_iter`` (under a Vehicle it is ``mass_loop``, under a VehicleAero or a
+    Mission ``vehicle.mass_loop``)."""
+    pre = f"{path}." if path else ""
+    return next(s for s in prob.model.system_iter(recurse=True, include_self=True, typ=MassLoop)
+                if s.pathname.startswith(pre))
+
+
 def mass_loop_convergence(prob: om.Problem, path: str = "") -> dict:
     """Iterations of the mass-loop solver and its final residual (absolute and relative).
 
     ``path`` is the Vehicle group's pathname in ``prob.model`` ("" when it is the model).
     ``closure_error_rel`` = |W_TO - (dry + propellant + upper total)| / W_TO as a check.
+    The iteration count is the solver's private ``_iter_count`` (docs/architecture.md,
+    "Private OpenMDAO members still used": OpenMDAO keeps no public count).
     """
-    vehicle = prob.model if not path else prob.model._get_subsystem(path)
-    loop = vehicle._get_subsystem("mass_loop") or vehicle._get_subsystem("vehicle.mass_loop")
+    loop = _mass_loop(prob, path)
     solver = loop.nonlinear_solver
     loop.run_apply_nonlinear()
-    residual = float(loop._residuals.get_norm())
+    residual = float(loop.get_nonlinear_vectors()[2].get_norm())
     pre = f"{path}." if path else ""
     w = float(prob.get_val(f"{pre}first_stage:total_mass", units="kg")[0])
     parts = sum(float(prob.get_val(f"{pre}{k}", units="kg")[0]) for k in
@@ -128,8 +138,7 @@ def mass_loop_divergence(prob: om.Problem, path: str = "", iterations: int = 3) 
     the fuselage mass (Eq. 2.30, growing with W_TO and with the length-to-height ratio) of
     a very slender fuselage outgrows the mass that carries it.
     """
-    vehicle = prob.model if not path else prob.model._get_subsystem(path)
-    loop = vehicle._get_subsystem("mass_loop") or vehicle._get_subsystem("vehicle.mass_loop")
+    loop = _mass_loop(prob, path)
     pre = f"{path}." if path else ""
     get = lambda name: float(prob.get_val(f"{pre}{name}", units="kg")[0])  # noqa: E731
     rows = [f"first_stage:mass_breakdown:{r}" for r in FIRST_STAGE_ROWS]
