@@ -291,11 +291,9 @@ def general_optimality(result, problem: CaseConfig) -> dict:
     driver.on_evaluation = None  # the optimizer's history is complete
     _set_design(prob, problem, result.design)
     prob.run_model()
-    x = driver.get_design_var_values(driver_scaling=True)
-    dvs, cons = list(driver._designvars), list(driver._cons)
-    driver._gradient_point = np.concatenate([np.atleast_1d(x[n]) for n in dvs]).astype(float)
-    jac = driver._compute_totals(of=list(driver._objs)[:1] + cons, wrt=dvs, return_format="array",
-                                 driver_scaling=True)
+    dvs, cons = list(driver.get_design_var_values()), list(driver.get_constraint_values())
+    objective = next(iter(driver.get_objective_values()))
+    jac = prob.compute_totals(of=[objective] + cons, wrt=dvs, return_format="array", driver_scaling=True)
     cols, active, labels = _active_columns(prob, problem, jac[1:], cons, dvs, result.design)
     g = jac[0]
     a = np.array(cols).T if cols else np.zeros((g.size, 0))
