@@ -17,17 +17,8 @@ def _nearest_rows(table: AeroTable, machs):
     return rows
 
 
-def plot_aero_table(table: AeroTable, path, machs=DEFAULT_PLOT_MACH, title: str = "") -> Path:
-    """PNG with CL-alpha, CD-alpha, L/D-alpha at several Mach numbers and the CD0 build-up vs Mach."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig, axes = plt.subplots(2, 2, figsize=(12, 9), constrained_layout=True)
-    rows = _nearest_rows(table, machs)
-    colors = plt.cm.viridis(np.linspace(0.0, 0.9, len(rows)))
+def _plot_polars(axes, table: AeroTable, rows, colors) -> None:
+    """CL, CD and L/D (positive alpha) against alpha, one curve per Mach row."""
     a = table.alpha_deg
     ld = table.lift_to_drag()
     for c, i in zip(colors, rows):
@@ -42,14 +33,15 @@ def plot_aero_table(table: AeroTable, path, machs=DEFAULT_PLOT_MACH, title: str 
         ax.grid(True, alpha=0.3)
         ax.axhline(0.0, color="k", lw=0.5)
     axes[0, 0].legend(fontsize=8, ncol=2)
-    a_best, ld_best = table.max_lift_to_drag()
     axes[1, 0].set_title("lift-to-drag ratio (positive alpha)", fontsize=10)
     axes[0, 0].set_title("lift coefficient", fontsize=10)
     axes[0, 1].set_title("drag coefficient", fontsize=10)
 
-    ax = axes[1, 1]
-    ex = table.extra
-    m = table.mach
+
+def _plot_cd0_buildup(ax, table: AeroTable) -> None:
+    """The zero-lift drag build-up against Mach (the table's parts where it has them, else
+    CD at alpha = 0), with the maximum L/D on a second axis."""
+    ex, m = table.extra, table.mach
     if {"cd0", "cd_friction", "cd_wave", "cd_base"} <= set(ex):
         cd0_total = np.asarray(ex["cd0"], float)
         ax.plot(m, cd0_total, "k-", lw=2, label="$C_{D_0}$ total")
@@ -57,7 +49,7 @@ def plot_aero_table(table: AeroTable, path, machs=DEFAULT_PLOT_MACH, title: str 
         ax.plot(m, np.asarray(ex["cd_wave"]), "-", label="transonic rise + wave (Eq. 2.48)")
         ax.plot(m, ex["cd_base"], "-", label="every base (power off)")
     else:
-        cd0_total = table.cd[:, int(np.argmin(np.abs(a)))]
+        cd0_total = table.cd[:, int(np.argmin(np.abs(table.alpha_deg)))]
         ax.plot(m, cd0_total, "k-", lw=2, label=r"$C_D(\alpha=0)$")
     ax.axvline(1.0, color="grey", ls=":", lw=1)
     ax.set_xscale("log")
@@ -70,10 +62,24 @@ def plot_aero_table(table: AeroTable, path, machs=DEFAULT_PLOT_MACH, title: str 
     ax.set_ylim(0.0, 1.6 * float(np.max(cd0_total)))
     ax.legend(fontsize=8, loc="upper right")  # the headroom above the curves
     ax2 = ax.twinx()
-    ax2.plot(m, ld_best, "r--", lw=1, label="max L/D")
+    ax2.plot(m, table.max_lift_to_drag()[1], "r--", lw=1, label="max L/D")
     ax2.set_ylabel("max L/D", color="r")
     ax2.tick_params(axis="y", colors="r")
     ax2.set_ylim(bottom=0.0)
+
+
+def plot_aero_table(table: AeroTable, path, machs=DEFAULT_PLOT_MACH, title: str = "") -> Path:
+    """PNG with CL-alpha, CD-alpha, L/D-alpha at several Mach numbers and the CD0 build-up vs Mach."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig, axes = plt.subplots(2, 2, figsize=(12, 9), constrained_layout=True)
+    rows = _nearest_rows(table, machs)
+    _plot_polars(axes, table, rows, plt.cm.viridis(np.linspace(0.0, 0.9, len(rows))))
+    _plot_cd0_buildup(axes[1, 1], table)
     fig.suptitle(title or f"Aerodynamic table, S_ref = {table.s_ref:.2f} m$^2$")
     fig.savefig(path, dpi=110)
     plt.close(fig)
