@@ -77,7 +77,6 @@ from .. import names
 from ..outdir import output_lock
 from .doe_parallel import _run_mpi, stop_orphans
 from .doe_plan import PlannedCase, ResolvedCase, config_hash, make_plan, resolve_case
-from .doe_failures import unmasked
 from .doe_records import OUTPUTS, _write_json_atomic, done_ids, read_records
 from .doe_report import DoeResult, check_outputs, write_csv
 
