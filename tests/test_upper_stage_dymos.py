@@ -95,6 +95,22 @@ def test_dymos_budget_identities(coarse):
 
 
 @needs_solve
+def test_a_second_solve_of_the_grid_reuses_its_total_coloring(coarse):
+    """The total coloring OpenMDAO computed for the coarse grid (saved to the driver's coloring
+    file, read back) is kept for the process; the next solve of that grid takes it as a fixed
+    coloring and finds the same optimum in as many iterations (a second IPOPT solve once
+    stopped: "Driver 'IPOPT' does not support simultaneous derivatives")."""
+    from openmdao.utils.coloring import Coloring
+    coloring = usd._COLORINGS[(tuple(usd.COARSE_GRID), coarse.solver)]
+    assert isinstance(coloring, Coloring)
+    # the point of it: far fewer linear solves per Jacobian than design variables (measured 15 of 503)
+    assert coloring.total_solves() < coloring.get_dense_sparsity().shape[1] / 10
+    again = usd.simulate_upper_stage_dymos(inputs(), grid=usd.COARSE_GRID, keep_history=False)
+    assert used(again) == pytest.approx(used(coarse), abs=1e-3)
+    assert again.info["iterations"] == coarse.info["iterations"]
+
+
+@needs_solve
 def test_dymos_orbit_floor_and_history(coarse):
     assert coarse.apogee_altitude == pytest.approx(600e3, abs=1e3)
     assert coarse.perigee_altitude == pytest.approx(600e3, abs=1e3)

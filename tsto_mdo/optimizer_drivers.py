@@ -94,6 +94,9 @@ class _ModelDriver(Driver):
                     "two_sided_constraints", "gradients"):  # as the driver template sets them
             self.supports[key] = True
         self.supports["integer_design_vars"] = False
+        # its totals (Problem.compute_totals of the driver's own names) take the driver's total
+        # coloring, declared or fixed: without this, use_fixed_coloring refuses the driver
+        self.supports["simultaneous_derivatives"] = True
         self.opt_settings: dict = {}  # the optimizer's own options, by its names
         self.on_evaluation = None  # callback(failed=None | message)
         self.failures: list[str] = []  # every failed evaluation's message

@@ -48,6 +48,7 @@ import contextlib
 import io
 import itertools
 import math
+import os
 import tempfile
 import time
 from dataclasses import dataclass, field, replace
@@ -345,6 +346,16 @@ def _scratch_workdir():
         yield tmp
 
 
+def _keep_coloring(prob, key) -> None:
+    """Cache the total coloring the driver computed for ``key``: OpenMDAO saves a dynamic
+    coloring to ``driver.get_coloring_fname()`` (in the problem's work directory), read back
+    with ``Coloring.load`` (a coloring given by ``use_fixed_coloring`` writes no file)."""
+    from openmdao.utils.coloring import Coloring
+    fname = prob.driver.get_coloring_fname(mode="output")
+    if key not in _COLORINGS and os.path.isfile(fname):
+        _COLORINGS[key] = Coloring.load(fname)
+
+
 def _timeseries(prob, name, key):
     return prob.get_val(f"traj.{name}.timeseries.{key}").ravel()
 
@@ -388,8 +399,7 @@ def fly_dymos(state: InPlaneState, m0: float, m_burnout: float, thrust: StageThr
             result = prob.run_driver()
         except om.AnalysisError as exc:
             raise om.AnalysisError(f"upper stage (dymos, {solver}): {exc}") from None
-        if prob.driver._coloring_info.coloring is not None:
-            _COLORINGS.setdefault(key, prob.driver._coloring_info.coloring)
+        _keep_coloring(prob, key)
         if not result.success:
             raise om.AnalysisError(f"upper stage (dymos, {solver}): the optimizer did not converge "
                                    f"({result.exit_status}; {result.iter_count} iterations)")
