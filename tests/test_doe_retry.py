@@ -109,7 +109,7 @@ def test_environment_failures_of_closed_points_run_again(tmp_path, monkeypatch):
 
 
 def test_environment_failure_of_an_evaluated_case_runs_again(tmp_path, monkeypatch):
-    """A DOEDriver case whose first-stage flight hits a full disk (OSError) is recorded with its
+    """An evaluated case whose first-stage flight hits a full disk (OSError) is recorded with its
     traceback; the next run computes it, and its outputs replace the failure. (An
     OSError(errno, text) leaves a component's compute as a TypeError of OpenMDAO 3.45's
     System._call_user_function, which prepends the component's name to args[0], an int:

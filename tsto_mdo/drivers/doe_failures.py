@@ -6,7 +6,7 @@ point ran says nothing about the design: it is recorded with ``environment`` set
 again by the next sweep of the folder, instead of counting as done. An analysis failure of
 the design (an ``om.AnalysisError``, a bad value) is a result and stays recorded.
 
-A DOEDriver record keeps only the traceback text (OpenMDAO's SqliteRecorder stores the
+A sweep record keeps only the traceback text (OpenMDAO's SqliteRecorder stores the
 message, not the exception): its last exception line names the type, which
 :func:`environment_failure_in` maps back to the built-in class -- the type, never the
 wording of the message. Imports nothing of the package (the record writers and readers

@@ -3,7 +3,7 @@
 :func:`make_plan` checks the ``[doe]`` table's factors against the case schema and lists
 every case, in generator order, with its stable id (:func:`case_id`); :func:`resolve_case`
 splits a planned case into the structure its problem is built with and the values of the
-model inputs the DOEDriver sets (:func:`input_for_key`).
+model inputs the sweep driver sets (:func:`input_for_key`).
 """
 from __future__ import annotations
 
@@ -43,7 +43,7 @@ def model_inputs(config: CaseConfig) -> dict:
 
 
 def input_for_key(key: str, inputs: dict) -> str | None:
-    """The ``[i]`` template of a case key that is a model input (set by the DOEDriver on one
+    """The ``[i]`` template of a case key that is a model input (set by the sweep driver on one
     problem), or None if the key changes the model's structure (the problem is rebuilt)."""
     t = names.template(key)
     return t if t in inputs else None
