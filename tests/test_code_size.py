@@ -13,11 +13,6 @@ MAX_LINES = 60
 
 # (file under tsto_mdo/, qualified name) -> why it is longer than MAX_LINES
 ALLOWED = {
-    ("aero/avl.py", "build_input_dict"): "being split",
-    ("aero/drag_buildup.py", "zero_lift_drag"): "being split",
-    ("aero/lift.py", "lift_coefficients"): "being split",
-    ("aero/vsp_model.py", "build_model"): "being split",
-    ("components/geometry.py", "GeometryComp.dependencies"): "being split",
     ("drivers/optimize.py", "optimize"): "being split",
     ("trajectory/upper_stage_flight.py", "fly_from_state"): "being split",
     ("trajectory/upper_stage_guidance.py", "_newton"): "being split",
