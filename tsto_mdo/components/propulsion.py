@@ -25,9 +25,12 @@ _OUTPUTS = (
     ("expansion_ratio", "expansion_ratio", False),
     ("exit_pressure", "exit_pressure", False),
 )
-# Sparsity: A_e depends on De only, A_t not on De; the rest on every input.
+# Sparsity: A_e depends on De only, A_t not on De; Ae/At and p_e (Eq. 2.5-2.6) not on zeta_F
+# (it scales the thrust alone, Eq. 2.8); the rest on every input.
+_NOZZLE_FLOW = ["mixture_ratio", "chamber_pressure", "mass_flow_per_engine", "exit_diameter"]
 _WRT = {"exit_area": ["exit_diameter"],
-        "throat_area": ["mixture_ratio", "chamber_pressure", "mass_flow_per_engine"]}
+        "throat_area": ["mixture_ratio", "chamber_pressure", "mass_flow_per_engine"],
+        "expansion_ratio": _NOZZLE_FLOW, "exit_pressure": _NOZZLE_FLOW}
 _CS_STEP = 1e-30
 _FD_REL_STEP = 1e-4  # relative step on O/F and pc for the CEA black box
 

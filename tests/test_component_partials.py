@@ -1,0 +1,160 @@
+"""Partials of every component that declares analytic or complex-step partials, each checked
+once at the baseline design (cases/baseline.toml, as the model sets it up and converges
+it), OpenAeroStruct's ``run_test`` pattern (tests/partials.py): check_partials against a
+stated reference, then assert_check_partials with stated tolerances.
+
+The components are taken by type from a set-up model (the Vehicle of
+``build_vehicle_problem``; the upper stage from the run baseline Mission), so that renamed
+options and variables do not touch this file. ``test_every_component_is_checked`` fails
+when a component with such partials joins the model without a check here.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import openmdao.api as om
+import pytest
+
+from partials import alone, declared_methods, run_partials_test
+from tsto_mdo.case import load_case, with_overrides
+from tsto_mdo.components.geometry import GeometryComp
+from tsto_mdo.components.mass import FirstStageMass, TakeoffMass, UpperStageMass
+from tsto_mdo.components.planform import PlanformComp
+from tsto_mdo.components.propulsion import PropulsionComp
+from tsto_mdo.components.upper_stage_trajectory import PMF, UpperStageTrajectory
+from tsto_mdo.groups.mission import Mission, build_mission_problem
+from tsto_mdo.groups.vehicle import build_vehicle_problem
+
+BASELINE = Path(__file__).resolve().parents[1] / "cases" / "baseline.toml"
+GUIDED = {"upper_stage.guidance": "optimal", "upper_stage.steering": []}  # cases/optimize_baseline_guided.toml
+
+# complex-step partials (Eq. 2.9-2.32 in plain numpy) against central differences of a
+# relative step 1e-6 and 1e-7 (truncation ~1e-12, roundoff ~1e-9 of the derivative); an
+# input at 0 (the baseline's boat-tail, trailing-edge offsets) gets an absolute 1e-6
+CS_VS_FD = dict(method="fd", steps=(1e-6, 1e-7), minimum_step=1e-6, converged_rtol=1e-6, converged_atol=1e-8,
+                atol=1e-8, rtol=1e-6)
+VEHICLE_CHECKS = {
+    PlanformComp: CS_VS_FD,
+    GeometryComp: CS_VS_FD,
+    UpperStageMass: CS_VS_FD,
+    FirstStageMass: CS_VS_FD,
+    # W_TO = sum of its parts (Eq. 2.1, Fig. 2.6), analytic: complex step is exact
+    TakeoffMass: dict(method="cs", atol=1e-12, rtol=1e-12),
+}
+
+
+@pytest.fixture(scope="module")
+def vehicle():
+    """The baseline Vehicle as build_vehicle_problem sets it up, with complex arrays for the
+    complex-step checks, run (mass loop converged)."""
+    prob = build_vehicle_problem(load_case(BASELINE))
+    prob.setup(check=False, force_alloc_complex=True)
+    prob.run_model()
+    return prob
+
+
+def _components(prob, cls):
+    comps = [c for c in prob.model.system_iter(typ=cls, recurse=True)]
+    assert comps, f"no {cls.__name__} in the model"
+    return comps
+
+
+@pytest.mark.parametrize("cls", list(VEHICLE_CHECKS), ids=lambda c: c.__name__)
+def test_vehicle_component_partials(vehicle, cls):
+    for comp in _components(vehicle, cls):
+        run_partials_test(vehicle, comp, **VEHICLE_CHECKS[cls])
+
+
+# Propulsion (Eq. 2.3-2.8): complex step inside w.r.t. mass flow, exit diameter and zeta_F;
+# CEA, a black box, differenced centrally in O/F and pc at a relative 1e-4.
+_CEA = ("mixture_ratio", "chamber_pressure")
+
+
+def _is_cea(of, wrt):
+    return wrt.rsplit(":", 1)[-1] in _CEA
+
+
+@pytest.mark.parametrize("part", ["nozzle", "cea"])
+def test_propulsion_partials(vehicle, part):
+    """Both stages' engines. The nozzle relations (complex step inside) against central
+    differences of a relative 1e-5 and 1e-6: the exit pressure is the root of Eq. 2.6,
+    solved to 1e-13 in ln(pe/pc), so a step of 1e-7 would put 1e-6 of noise in the reference. The CEA columns against central differences of
+    a relative 1e-3 and 3e-4 (CEA's equilibrium converges to ~1e-7 relative, so a step below
+    ~1e-5 measures its noise): those two agree within 2e-3 of the largest entry of a pair (the
+    exit pressure of the baseline is stationary in O/F, d pe / d(O/F) ~ 0.5 Pa of 43 kPa, so the
+    tolerance is absolute, a fraction of the pair's scale), and so does the component."""
+    for comp in _components(vehicle, PropulsionComp):
+        if part == "nozzle":
+            run_partials_test(vehicle, comp, method="fd", steps=(1e-5, 1e-6), converged_rtol=1e-6,
+                              converged_atol=1e-9, atol=1e-9, rtol=1e-6, pairs=lambda of, wrt: not _is_cea(of, wrt))
+            continue
+        checked = run_partials_test(vehicle, comp, method="fd", steps=(1e-3, 3e-4), converged_rtol=2e-3,
+                                    atol=0.0, rtol=2e-3, scaled_atol=1e-6, pairs=_is_cea)
+        assert len(checked) >= 8
+
+
+# ------------------------------------------------------------------------- upper stage
+@pytest.fixture(scope="module")
+def upper_stage_steps(baseline_mission):
+    return alone(baseline_mission, UpperStageTrajectory)
+
+
+def test_upper_stage_mass_fraction_partials(upper_stage_steps):
+    """The trajectory's propellant mass fraction m_p / (m_p + m_dry + m_payload), analytic,
+    at the baseline's masses, against central differences of a relative 1e-6 and 1e-7."""
+    prob, comp = upper_stage_steps
+    checked = run_partials_test(prob, comp, method="fd", steps=(1e-6, 1e-7), converged_rtol=1e-6,
+                                atol=1e-12, rtol=1e-6, pairs=lambda of, wrt: of == PMF)
+    assert len(checked) == 3
+
+
+@pytest.fixture(scope="module")
+def upper_stage_guided(baseline_mission):
+    """The upper stage as the guided baseline's Mission builds it (guidance "optimal"), at
+    the baseline Mission's staging state and masses."""
+    guided = om.Problem(model=Mission(config=with_overrides(load_case(BASELINE), GUIDED)), reports=False)
+    guided.setup(check=False)
+    return alone(baseline_mission, UpperStageTrajectory, options_from=guided)
+
+
+def test_upper_stage_guided_partials(upper_stage_guided):
+    """Guidance "optimal": the sensitivities of the solved steering (envelope theorem and KKT,
+    tsto_mdo/trajectory/upper_stage_sensitivity.py) against central differences of the whole
+    solve (re-solved at each point), relative steps 1e-4 and 3e-5 of each input. The
+    propellant remaining and the coast-floor margin, the constraints of a guided
+    optimisation: the references agree within 1e-3 and so do the sensitivities (plus 1e-4 kg
+    and 1e-2 m per unit of input: the solve's own convergence)."""
+    prob, comp = upper_stage_guided
+    assert comp.options["guidance"] == "optimal"
+    cons = ("upper_stage:propellant_remaining", "upper_stage:coast_floor_margin")
+    checked = run_partials_test(prob, comp, method="fd", steps=(1e-4, 3e-5), converged_rtol=1e-3,
+                                atol=0.0, rtol=1e-3, scaled_atol=1e-5, pairs=lambda of, wrt: of in cons)
+    assert len(checked) >= 20
+
+
+# ----------------------------------------------------------------------------- coverage
+def _checked_here():
+    return set(VEHICLE_CHECKS) | {PropulsionComp, UpperStageTrajectory}
+
+
+def _model_class(comp):
+    """The tsto_mdo component class of ``comp`` (the Mission's discipline wrappers subclass it)."""
+    return next((k for k in type(comp).__mro__ if k.__module__.startswith("tsto_mdo.")), None)
+
+
+def test_every_component_is_checked():
+    """Every component of the baseline and guided Missions that declares analytic or
+    complex-step partials has a check above (the first-stage flight block and the
+    aerodynamics, finite differences only, are tests/test_trajectory_partials.py's)."""
+    found = set()
+    for overrides in ({}, GUIDED):
+        prob = build_mission_problem(with_overrides(load_case(BASELINE), overrides))
+        for comp in prob.model.system_iter(typ=om.ExplicitComponent, recurse=True):
+            if comp.pathname.startswith("_auto_ivc"):
+                continue
+            if declared_methods(comp) - {"fd"} and _model_class(comp) is not None:  # not OpenMDAO's own
+                found.add(_model_class(comp))
+    assert found, "no component declares analytic or complex-step partials"
+    assert found <= _checked_here(), f"not checked: {sorted(k.__name__ for k in found - _checked_here())}"
+    assert np.all([k in found for k in VEHICLE_CHECKS])  # the table names no absent class
