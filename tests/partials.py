@@ -71,25 +71,52 @@ def run_partials_test(prob: om.Problem, comp: om.ExplicitComponent, *, method: s
     change of y that a change of x by its own size predicts, as a fraction of y, for a
     derivative that is near zero at the point. Returns {(of, wrt): check data} of the
     asserted pairs (relative names)."""
-    kwargs = dict(method=method, includes=[comp.pathname], out_stream=None, compact_print=True)
-    if method == "fd":
-        if steps is None or len(steps) != 2 or converged_rtol is None:
-            raise ValueError("method 'fd' needs two steps and converged_rtol (the reference's convergence)")
-        kwargs.update(form="central", step=list(steps), step_calc=step_calc)
-        if minimum_step is not None:
-            kwargs["minimum_step"] = minimum_step
-    data = check_partials_declared(prob, comp, **kwargs)[comp.pathname]
-    declared = {k: v for k, v in data.items() if "J_fwd" in v and (pairs is None or pairs(*k))}
+    if method == "fd" and converged_rtol is None:
+        raise ValueError("method 'fd' needs converged_rtol (the two references' agreement)")
+    data = reference_partials(prob, comp, method=method, steps=steps, step_calc=step_calc,
+                              minimum_step=minimum_step)
+    declared = {k: v for k, v in data.items() if pairs is None or pairs(*k)}
     assert declared, f"{comp.pathname}: no declared pair to check"
     scale = _pair_scales(comp) if scaled_atol else {}
     for key, v in declared.items():
         extra = scaled_atol * scale.get(key, 0.0)
         if method == "fd":
-            wide, fine = (np.asarray(j) for j in v["J_fd"])
+            wide, fine = v["J_fd"]
             np.testing.assert_allclose(wide, fine, rtol=converged_rtol, atol=converged_atol + extra,
                                        err_msg=f"{comp.pathname} {key}: reference not converged at steps {steps}")
         assert_check_partials({comp.pathname: {key: v}}, atol=atol + extra, rtol=rtol)
     return declared
+
+
+def reference_partials(prob: om.Problem, comp: om.ExplicitComponent, *, method: str, steps=None,
+                       step_calc: str = "rel_avg", minimum_step: float | None = None) -> dict:
+    """{(of, wrt): check_partials data} of the declared pairs of ``comp``: ``J_fwd`` its
+    partials, ``J_fd`` the complex step (``method`` "cs") or the list of central
+    differences at the two ``steps`` (``method`` "fd")."""
+    kwargs = dict(method=method, includes=[comp.pathname], out_stream=None, compact_print=True)
+    if method == "cs":
+        data = _copied(check_partials_declared(prob, comp, **kwargs)[comp.pathname])
+    else:
+        if steps is None or len(steps) != 2:
+            raise ValueError("method 'fd' needs two steps (the reference's convergence)")
+        kwargs.update(form="central", step_calc=step_calc)
+        if minimum_step is not None:
+            kwargs["minimum_step"] = minimum_step
+        # one check_partials per step, its arrays copied at once: OpenMDAO 3.45 returns the
+        # component's own buffer as J_fd of a declared pair, overwritten by the next step
+        # (given a list of steps, every step's J_fd is the last one's)
+        runs = [_copied(check_partials_declared(prob, comp, step=h, **kwargs)[comp.pathname]) for h in steps]
+        data = runs[0]
+        for key, v in data.items():
+            v["J_fd"] = [r[key]["J_fd"] for r in runs]
+            v["steps"] = list(steps)
+    return {k: v for k, v in data.items() if "J_fwd" in v}
+
+
+def _copied(data: dict) -> dict:
+    """check_partials data of one component with its Jacobians copied out of OpenMDAO's buffers."""
+    return {key: {k: (np.array(x) if k in ("J_fd", "J_fwd") else x) for k, x in v.items()}
+            for key, v in data.items()}
 
 
 def _pair_scales(comp) -> dict:

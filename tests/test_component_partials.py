@@ -16,7 +16,7 @@ import numpy as np
 import openmdao.api as om
 import pytest
 
-from partials import alone, declared_methods, run_partials_test
+from partials import alone, declared_methods, reference_partials, run_partials_test
 from tsto_mdo.case import load_case, with_overrides
 from tsto_mdo.components.geometry import GeometryComp
 from tsto_mdo.components.mass import FirstStageMass, TakeoffMass, UpperStageMass
@@ -83,14 +83,17 @@ def test_propulsion_partials(vehicle, part):
     a relative 1e-3 and 3e-4 (CEA's equilibrium converges to ~1e-7 relative, so a step below
     ~1e-5 measures its noise): those two agree within 2e-3 of the largest entry of a pair (the
     exit pressure of the baseline is stationary in O/F, d pe / d(O/F) ~ 0.5 Pa of 43 kPa, so the
-    tolerance is absolute, a fraction of the pair's scale), and so does the component."""
+    tolerance has a part scaled by |pe| / |O/F|, ``scaled_atol``), and so does the component.
+    Measured: nozzle partials within 2.7e-7 of the references (which agree to 2.9e-7); CEA
+    columns within 2.7e-5 except the stationary pair (-0.52 Pa per unit O/F, its two
+    references 3.7 % apart: 3.2e-6 of |pe| / |O/F|, CEA's convergence)."""
     for comp in _components(vehicle, PropulsionComp):
         if part == "nozzle":
             run_partials_test(vehicle, comp, method="fd", steps=(1e-5, 1e-6), converged_rtol=1e-6,
                               converged_atol=1e-9, atol=1e-9, rtol=1e-6, pairs=lambda of, wrt: not _is_cea(of, wrt))
             continue
         checked = run_partials_test(vehicle, comp, method="fd", steps=(1e-3, 3e-4), converged_rtol=2e-3,
-                                    atol=0.0, rtol=2e-3, scaled_atol=1e-6, pairs=_is_cea)
+                                    atol=0.0, rtol=2e-3, scaled_atol=1e-5, pairs=_is_cea)
         assert len(checked) >= 8
 
 
@@ -120,17 +123,37 @@ def upper_stage_guided(baseline_mission):
 
 def test_upper_stage_guided_partials(upper_stage_guided):
     """Guidance "optimal": the sensitivities of the solved steering (envelope theorem and KKT,
-    tsto_mdo/trajectory/upper_stage_sensitivity.py) against central differences of the whole
-    solve (re-solved at each point), relative steps 1e-4 and 3e-5 of each input. The
-    propellant remaining and the coast-floor margin, the constraints of a guided
-    optimisation: the references agree within 1e-3 and so do the sensitivities (plus 1e-4 kg
-    and 1e-2 m per unit of input: the solve's own convergence)."""
+    tsto_mdo/trajectory/upper_stage_sensitivity.py) of the two constraints of a guided
+    optimisation against central differences of the whole solve (re-solved at each point),
+    relative steps 1e-4 and 3e-5 of each input.
+
+    Propellant remaining: the sensitivity within 1e-4 of both references plus 1e-6 of the
+    remaining mass per relative change of the input (the staging downrange, on which the
+    orbit does not depend: both sides ~1e-12 kg/m). Measured: within 6.4e-6 of the finer
+    reference; the two references agree to 6.3e-7. Coast-floor margin: the floor binds at the baseline, the solve
+    holds the coast on it, so its sensitivity is 0 and the re-solved margin moves by less
+    than 1e-3 m (upper_stage_sensitivity.ACTIVE_MARGIN) over either step (measured: at most
+    ~4e-5 m, the solve's own tolerance)."""
+    from tsto_mdo.trajectory.upper_stage_sensitivity import ACTIVE_MARGIN
     prob, comp = upper_stage_guided
     assert comp.options["guidance"] == "optimal"
-    cons = ("upper_stage:propellant_remaining", "upper_stage:coast_floor_margin")
-    checked = run_partials_test(prob, comp, method="fd", steps=(1e-4, 3e-5), converged_rtol=1e-3,
-                                atol=0.0, rtol=1e-3, scaled_atol=1e-5, pairs=lambda of, wrt: of in cons)
-    assert len(checked) >= 20
+    rem, margin = "upper_stage:propellant_remaining", "upper_stage:coast_floor_margin"
+    data = reference_partials(prob, comp, method="fd", steps=(1e-4, 3e-5))
+    assert abs(prob.get_val(margin)[0]) < ACTIVE_MARGIN  # the floor binds
+    y = abs(prob.get_val(rem)[0])
+    checked = 0
+    for (of, wrt), v in data.items():
+        x = float(np.abs(prob.get_val(wrt)).max())
+        if of == rem:
+            for ref in v["J_fd"]:
+                assert np.allclose(v["J_fwd"], ref, rtol=1e-4, atol=1e-6 * y / x), (wrt, v["J_fwd"], v["J_fd"])
+            checked += 1
+        elif of == margin:
+            assert np.all(v["J_fwd"] == 0.0), wrt
+            for h, ref in zip(v["steps"], v["J_fd"]):
+                assert np.abs(ref).max() * 2 * h * x < ACTIVE_MARGIN, (wrt, h, ref)
+            checked += 1
+    assert checked == 24  # both constraints against the 12 inputs of the sensitivities
 
 
 # ----------------------------------------------------------------------------- coverage
