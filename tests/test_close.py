@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 
+from regression import regression
 from tsto_mdo.case import load_case, with_overrides
 from tsto_mdo.cli import main
 from tsto_mdo.drivers.close import binding_requirement, close, closure_config, closure_design_variables
@@ -141,6 +142,11 @@ def test_free_ascent_variables():
     assert "trajectory.ascent.pullup_delay_s" not in {d["name"] for d in closure_design_variables(config)}
 
 
+SLOPE_PROVENANCE = ("direct runs of the guided baseline Mission (cases/baseline.toml, guidance optimal) "
+                    "at +-0.012 deg of extra alpha and +-1, +-2 deg of staging angle, pinned at commits "
+                    "8d90240 (extra alpha) and 9f4a054 (staging angle), 2026-12-17")
+
+
 def test_free_ascent_gradient_at_the_thesis_ascent_is_usable():
     """At the start of `tsto close --free-ascent` both ascent parameters are 0, where the
     model's relative finite-difference step is 1e-12 (it gave d downrange/d extra alpha =
@@ -165,9 +171,13 @@ def test_free_ascent_gradient_at_the_thesis_ascent_is_usable():
     jac = driver._gradient(driver._x0())  # rows: objective, constraints; one column per (scalar) variable
     row = 1 + driver._con_names.index("return:downrange_at_landing")
     col = {n: jac[row, k] for k, n in enumerate(driver._dvs)}
-    assert col["trajectory:ascent:pullup_extra_aoa"] == pytest.approx(0.825 * 12.0 / 10.0, rel=0.05)
+    # regression values: the slopes of direct model runs (docstring) in scaled units; a change
+    # means the model's landing downrange moved with the ascent, not only the driver's gradient
+    assert col["trajectory:ascent:pullup_extra_aoa"] == regression(0.825 * 12.0 / 10.0, rel=0.05,
+                                                                   provenance=SLOPE_PROVENANCE)
     assert abs(col["trajectory:ascent:pullup_delay"]) < 0.105
-    assert col["trajectory:staging_flight_path_angle"] == pytest.approx(-13.92 * 28.0 / 10.0, rel=0.05)
+    assert col["trajectory:staging_flight_path_angle"] == regression(-13.92 * 28.0 / 10.0, rel=0.05,
+                                                                     provenance=SLOPE_PROVENANCE)
     assert driver.near_zero_gradients == 1 and driver.one_sided_gradients == 0
 
 

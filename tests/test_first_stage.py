@@ -75,6 +75,8 @@ def test_total_is_isp_g0_ln_mass_ratio(baseline, baseline_inputs):
     assert baseline.staging_mass == pytest.approx(mf, rel=1e-9)
     assert baseline.delta_v.total == pytest.approx(inp.thrust.isp_vac * G0 * math.log(m0 / mf),
                                                    rel=5e-3)
+    # Table 4.1 masses (43556 kg at take-off, 13556 kg at staging) and Isp 302 s:
+    # 302 g0 ln(43556 / 13556) = 3457 m/s, the 3455.8 m/s total of Table 4.2 within its rounding
     assert float(tsiolkovsky_delta_v(302.0, 43556.0, 13556.0)) == pytest.approx(3457.0, abs=1.0)
 
 

@@ -12,6 +12,7 @@ import numpy as np
 import openmdao.api as om
 import pytest
 
+from regression import regression
 from tsto_mdo.case import CaseError, dump_case, load_case
 from tsto_mdo.cli import main as cli_main
 from tsto_mdo.drivers.optimize import build_optimization_problem, optimize
@@ -455,7 +456,9 @@ def test_short_run_bookkeeping_is_the_same_for_every_driver(tmp_path, monkeypatc
 # to 0.9061132 from this one (6), at staging 81.77 deg, first-stage propellant on its 36000 kg
 # bound, upper stage 5516.5 kg, steps -40.1 deg for 169.6 s then +5.06 deg (the old model's
 # optimum, PMF 0.904596, lay at 34360 kg / 5391 kg: a start there now takes IPOPT 10 iterations)
-OPTIMUM_PMF = 0.906112
+OPTIMUM_PMF = 0.906112  # a regression value (tests/regression.py), rounded
+OPTIMUM_PROVENANCE = ("tsto optimize cases/optimize_baseline.toml, IPOPT and SciPy SLSQP on the validated "
+                      "aerodynamics, first pinned at commit ad92edc (2026-12-17)")
 # the optimum of optimize_baseline.toml (81.77 deg, 36000 kg, 5516 kg, -40.11 deg, 169.8 s, 5.09 deg;
 # SciPy SLSQP on the validated aerodynamics), rounded
 NEAR_OPTIMUM = {"trajectory.staging_flight_path_angle_deg": 81.8, "first_stage.propellant_mass_kg": 35950.0,
@@ -475,7 +478,9 @@ def _check_optimum(res, out: Path, abs_pmf=3e-6):
     assert all(row["passed"] for row in s["constraints"])  # as `tsto run optimum.toml` checks
     assert s["return"]["downrange_at_landing_km"] <= 0.0 and s["upper_stage"]["propellant_remaining_kg"] >= 0.0
     assert s["upper_stage"]["orbit"]["reached"]
-    assert s["upper_stage"]["propellant_mass_fraction"] == pytest.approx(OPTIMUM_PMF, abs=abs_pmf)
+    # a change: the model's optimum moved (the model changed) or the optimizer stopped elsewhere
+    assert s["upper_stage"]["propellant_mass_fraction"] == regression(OPTIMUM_PMF, abs=abs_pmf,
+                                                                      provenance=OPTIMUM_PROVENANCE)
     from tsto_mdo.drivers.run_case import run_case
     again = run_case(load_case(res.optimum_case), plots=False).summary  # reproducible from optimum.toml
     assert again["upper_stage"]["propellant_mass_fraction"] == pytest.approx(

@@ -7,6 +7,7 @@ import openmdao.api as om
 import pytest
 from scipy.stats import qmc
 
+from regression import regression
 from tsto_mdo.case import CaseError, load_case, with_overrides
 from tsto_mdo.constants import G0
 from tsto_mdo.physics.orbits import sso_inclination
@@ -14,13 +15,24 @@ from tsto_mdo.trajectory.states import StageThrust, StagingState
 from tsto_mdo.trajectory.upper_stage import UpperStageInputs, simulate_upper_stage
 from tsto_mdo.trajectory.upper_stage_guidance import LinearTangentSteering
 
-# The model's own baseline (cases/baseline.toml, `tsto run`): staging state of its
-# first-stage flight, upper-stage dry mass and engine (RP-1 / 98 % H2O2, 12 kg/s).
+# A fixed point: the staging state, upper-stage dry mass and engine (RP-1 / 98 % H2O2,
+# 12 kg/s) of the baseline as the model computed it when these tests were written
+# (`tsto run cases/baseline.toml`, commit d2f1e43, 2026-12-16); the current baseline stages
+# lower and slower (tests/test_component_partials.py takes its point from the model). These
+# are inputs: the regression values below are this point's.
 THRUST = StageThrust(thrust_vac=39775.4, mass_flow=12.0, exit_area=0.577, quality_factor=0.93)
 STAGING = StagingState(time=167.3, altitude=100.578e3, velocity=1863.204,
                        flight_path_angle=math.radians(79.0), downrange=27.93e3)
 DRY = 333.1
 BASELINE_STEPS = ((-35.0, 170.0), (10.0, 400.0))  # cases/baseline.toml [[upper_stage.steering]]
+# provenance of the regression values (tests/regression.py); re-measured at commit 716ce82
+# (main), 2026-12-18, on the 2-core shared machine: 24.428 kg, 218.73 km, 1.6903e-5 kg/m
+STEPS_REMAINING = ("simulate_upper_stage(inputs('steps')) at STAGING, first pinned at commit d2f1e43 "
+                   "(2026-12-16) from `tsto run cases/baseline.toml` of that commit")
+INACTIVE_MARGIN = ("simulate_upper_stage(inputs(**INACTIVE)).coast_floor_margin, guidance optimal, "
+                   "commit b2b5599 (2026-12-17)")
+MULTIPLIER = ("steering_sensitivity(inputs(), solved law).multiplier at STAGING, guidance optimal, "
+              "commit b2b5599 (2026-12-17)")
 
 
 def inputs(guidance="optimal", staging=STAGING, propellant=6000.0, **kw):
@@ -43,7 +55,8 @@ def optimal():
 
 def test_optimal_reaches_orbit_with_more_propellant_than_the_steps(optimal):
     steps = simulate_upper_stage(inputs("steps"), keep_history=False)
-    assert steps.propellant_remaining == pytest.approx(24.42, abs=0.05)  # `tsto run` baseline
+    # regression value (a change: the upper-stage flight or its integration moved)
+    assert steps.propellant_remaining == regression(24.42, abs=0.05, provenance=STEPS_REMAINING)
     assert optimal.reached
     assert optimal.apogee_altitude == pytest.approx(600e3, abs=5e3)
     assert optimal.perigee_altitude == pytest.approx(600e3, abs=5e3)
@@ -290,10 +303,14 @@ def test_sensitivities_match_a_converged_difference_of_the_solve(optimal, case):
         base = simulate_upper_stage(inp, keep_history=False)
     sens = steering_sensitivity(inp, base.steering_parameters)
     assert sens.floor_active == (case == "floor active")
+    # regression value of the inactive state (a change: its solved coast moved; the state was
+    # chosen for a margin far from 0, which is what the test needs)
     assert base.coast_floor_margin == (pytest.approx(0.0, abs=1e-3) if sens.floor_active else
-                                       pytest.approx(218e3, abs=2e3))
-    # the floor's multiplier: measured 1.69e-5 kg/m (0.17 kg per 10 km), 0 when inactive
-    assert sens.multiplier == (pytest.approx(1.69e-5, rel=0.01) if sens.floor_active else 0.0)
+                                       regression(218e3, abs=2e3, provenance=INACTIVE_MARGIN))
+    # the floor's multiplier, 0.17 kg per 10 km of floor relief: a regression value (a change:
+    # the solved law or the floor's cost moved); 0 when inactive (KKT: no binding floor)
+    assert sens.multiplier == (regression(1.69e-5, rel=0.01, provenance=MULTIPLIER) if sens.floor_active
+                               else 0.0)
     assert sens.flights == 9 + 10 * 12
     if sens.floor_active:  # the constraints alone: no dp*/dx needed, the same numbers
         cheap = steering_sensitivity(inp, base.steering_parameters,

@@ -90,6 +90,8 @@ def test_summary_has_the_contract_2_vehicle_keys(baseline):
                 "propellant_mass_fraction", "thrust_vac_kN", "isp_vac_s"):
         assert math.isfinite(s["upper_stage"][key]), key
     assert s["upper_stage"]["payload_mass_kg"] == 250.0
+    # Table 4.1: S = 40.7 m2 (printed to 0.1 m2) for the panel of span 11.35 m, chords 5.72 / 1.45 m,
+    # whose trapezoid is 40.69 m2 (tsto_mdo/data/thesis_tables.toml [baseline] wing)
     assert s["first_stage"]["wing_area_m2"] == pytest.approx(40.69, abs=0.01)
 
 
