@@ -1,135 +1,144 @@
-"""Partials checks of the two trajectory components, OpenAeroStruct's ``run_test``
-pattern: the component alone in a Problem, fed the baseline mission's own inputs, then
-``check_partials`` of its declared finite differences against an independent difference
-(another form or step) and an assertion per of/wrt pair.
+"""The finite-difference derivatives of the two trajectories, each against a converged
+central difference: the reference at two step sizes, which must agree with each other
+(truncation and noise below the tolerance), and the model's derivative against both.
 
-The component's inputs (names, values, units) and options are read from the component as
-the baseline mission built it (``list_inputs``, ``options``), so that renaming them does not
-touch this file.
+* The upper stage, guidance "steps" (the baseline's): the component's declared central
+  differences (absolute steps ~1e-5 of each input's scale, UpperStageTrajectory), alone in a
+  Problem at the baseline Mission's inputs (tests/partials.py ``alone``).
+* The first-stage flight: the Mission differences aerodynamics and trajectory as one block
+  (``first_stage_flight.approx_totals(**FIRST_STAGE_APPROX)``, tsto_mdo/groups/mission.py);
+  those semi-totals are the derivatives the closure and a gradient-based study get. The
+  block is rebuilt here from the baseline Mission's two components (their options and
+  inputs) with the same approx_totals. (The first-stage component's own declared
+  differences are not used inside the Mission: a group's approx_totals replaces them.)
+
+Guidance "optimal" (its sensitivities are the component's partials) is checked in
+tests/test_component_partials.py.
 """
 from __future__ import annotations
-
-from pathlib import Path
 
 import numpy as np
 import openmdao.api as om
 import pytest
 
-from tsto_mdo.case import load_case
+from partials import alone, reference_partials
+from tsto_mdo.components.aero import Aerodynamics
 from tsto_mdo.components.first_stage_trajectory import FirstStageTrajectoryComp
 from tsto_mdo.components.upper_stage_trajectory import UpperStageTrajectory
-from tsto_mdo.groups.mission import build_mission_problem
-
-BASELINE = Path(__file__).resolve().parents[1] / "cases" / "baseline.toml"
+from tsto_mdo.groups.mission import FIRST_STAGE_APPROX
 
 
-@pytest.fixture(scope="module")
-def mission():
-    prob = build_mission_problem(load_case(BASELINE))
-    prob.run_model()
-    return prob
+def _output_scales(comp):
+    return {n.rsplit(".", 1)[-1]: max(float(np.abs(m["val"]).max()), float(np.abs(m["ref"]).max()))
+            for n, m in comp.list_outputs(val=True, scaling=True, out_stream=None)}
 
 
-def _alone(mission, cls, table_nodes=None):
-    """A Problem holding a copy of the mission's ``cls`` component, at the mission's inputs;
-    (problem, component, {input: value}, {output: scale})."""
-    comp = next(mission.model.system_iter(typ=cls, recurse=True))
-    options = dict(comp.options.items())
-    values = {name.rsplit(".", 1)[-1]: (np.array(meta["val"]), meta["units"])
-              for name, meta in comp.list_inputs(val=True, units=True, out_stream=None)}
-    if table_nodes is not None:
-        # the aero table on a subset of its own grid nodes (exact there): each table entry is
-        # one finite-difference column, and the full 31 x 56 grid would be 3472 of them
-        grids = [k for k, v in options.items() if isinstance(v, np.ndarray)]  # (Mach, alpha)
-        keep = [np.flatnonzero(np.isin(options[g], nodes)) for g, nodes in zip(grids, table_nodes)]
-        for g, k in zip(grids, keep):
-            options[g] = options[g][k]
-        shape = tuple(len(k) for k in keep)
-        for name, (v, u) in list(values.items()):
-            if v.ndim == 2 and v.shape != shape:
-                values[name] = (v[np.ix_(*keep)], u)
-            elif v.ndim == 1 and v.size == len(comp.options[grids[0]]) != shape[0]:
-                values[name] = (v[keep[0]], u)  # per Mach (the plume relief)
-    new = cls(**options)
-    prob = om.Problem(reports=False)
-    prob.model.add_subsystem("c", new, promotes=["*"])
-    prob.setup()
-    for name, (v, u) in values.items():
-        prob.set_val(name, v, units=u)
-    prob.run_model()
-    scales = {name.rsplit(".", 1)[-1]: max(float(np.abs(meta["val"]).max()), float(np.abs(meta["ref"]).max()))
-              for name, meta in new.list_outputs(val=True, scaling=True, out_stream=None)}
-    return prob, new, {k: v for k, (v, _u) in values.items()}, scales
-
-
-def _errors(data, inputs, scales):
-    """of, wrt -> (relative error, normalised sensitivity |dy/dx| |x| / |y|) of every declared pair."""
-    out = {}
-    for (of, wrt), v in data["c"].items():
-        if "J_fwd" not in v:
-            continue  # not declared: flags, or an input that only offsets the history
-        fwd, ref = np.asarray(v["J_fwd"]), np.asarray(v["J_fd"])
-        mag = float(np.abs(ref).max())
-        x = max(float(np.abs(inputs[wrt]).max()), 1e-300)
-        out[of, wrt] = (float(np.abs(fwd - ref).max()) / max(mag, 1e-300), mag * x / scales[of])
-    return out
-
-
-def test_upper_stage_trajectory_partials(mission):
-    prob, comp, inputs, scales = _alone(mission, UpperStageTrajectory)
-    # declared: central differences with absolute steps of ~1e-5 of each input's scale
-    # (0.01 kg of dry mass, 1 m of staging altitude, 1e-5 rad ...). Reference: central
-    # differences with a relative step of 4e-5 of each input (4 m of altitude, 0.013 kg of
-    # dry mass, 0.24 kg of propellant, 1.6 N of thrust): the integration runs at rtol 1e-10,
-    # ~1e-9 relative noise in the outputs, so the noise in the reference is ~1e-5 of the
-    # derivative and its truncation error ~1e-6; the two methods then differ by the declared
-    # one's error alone.
-    data = prob.check_partials(method="fd", form="central", step=4e-5, step_calc="rel_avg",
-                               out_stream=None, compact_print=True)
-    err = _errors(data, inputs, scales)
-    # a pair matters when a 1 % change of the input moves the output by >= 1e-4 of its scale;
-    # the others are physically zero (e.g. the orbit is invariant to the staging downrange,
-    # and the apogee reached does not depend on the masses) and both sides are noise
-    matters = {k: e for k, (e, sens) in err.items() if sens >= 1e-2}
-    bad = {k: e for k, e in matters.items() if e > 5e-3}
-    assert not bad, f"declared partials off by more than 0.5 %: {bad}"
-    worst = max(matters.values())
-    assert worst < 5e-3  # measured 4.2e-3: gravity loss w.r.t. staging altitude
-    # the pairs that matter include the constraint against every mass, thrust and the
-    # staging state
-    names = {wrt for of, wrt in matters if of == "upper_stage:propellant_remaining"}
-    assert len(names) >= 10, names
+def test_upper_stage_trajectory_partials(baseline_mission):
+    """Declared central differences against central differences of a relative 1.6e-4 and
+    4e-5 of each input (16 m and 4 m of staging altitude, 0.05 and 0.013 kg of dry mass):
+    the integration runs at rtol 1e-10, ~1e-9 relative noise in the outputs, so the finer
+    reference carries ~1e-5 of noise and the wider ~1e-5 of truncation. A pair matters when
+    a 1 % change of the input moves the output by >= 1e-4 of its scale; the others are
+    physically zero (the orbit does not depend on the staging downrange, the apogee reached
+    not on the masses) and both sides are noise. Measured: the references agree within
+    4.2e-6, the declared partials within 2.7e-7 of the finer one (the coast's lowest
+    altitude w.r.t. the staging flight-path angle); the bound, 1e-4 for both, is the
+    truncation the component's steps are sized for (UpperStageTrajectory)."""
+    prob, comp = alone(baseline_mission, UpperStageTrajectory)
+    assert comp.options["guidance"] == "steps"
+    data = reference_partials(prob, comp, method="fd", steps=(1.6e-4, 4e-5))
+    scales = _output_scales(comp)
+    matters = {}
+    for (of, wrt), v in data.items():
+        wide, fine = v["J_fd"]
+        mag = float(np.abs(fine).max())
+        x = max(float(np.abs(prob.get_val(wrt)).max()), 1e-300)
+        if mag * x / scales[of] < 1e-2:
+            continue
+        assert np.abs(wide - fine).max() <= 1e-4 * mag, (of, wrt, "reference not converged", wide, fine)
+        matters[of, wrt] = float(np.abs(v["J_fwd"] - fine).max()) / mag
+    bad = {k: e for k, e in matters.items() if e > 1e-4}
+    assert not bad, f"declared partials off by more than 1e-4: {bad}"
+    # the constraint depends on every mass, the thrust and the staging state
+    assert len({wrt for of, wrt in matters if of == "upper_stage:propellant_remaining"}) >= 10
     assert len(matters) >= 60
 
 
-def test_first_stage_trajectory_partials(mission):
-    # 8 Mach x 8 alpha nodes of the baseline grid, spanning the flight's envelope
-    nodes = ((0.1, 0.5, 0.9, 1.2, 2.0, 4.0, 8.0, 20.0), (-10, 0, 5, 10, 15, 20, 30, 45))
-    prob, comp, inputs, scales = _alone(mission, FirstStageTrajectoryComp, nodes)
-    for name, v in inputs.items():
-        if np.asarray(v).size > 1:  # the table: one random direction instead of 64 columns
-            comp.set_check_partial_options(name, directional=True)
-    # declared: forward differences, relative step 1e-4. Reference: central differences with
-    # a relative step of 1e-3 (0.7 kg of dry mass, 30 kg of propellant, 0.08 deg of staging
-    # angle): the integration runs at rtol 1e-7, so a step 10x the declared one puts the
-    # reference's noise 10x lower while its (second-order) truncation error stays ~1e-6.
-    data = prob.check_partials(method="fd", form="central", step=1e-3, step_calc="rel_avg",
-                               out_stream=None, compact_print=True)
-    err = _errors(data, inputs, scales)
-    zero = {k for k, v in inputs.items() if not np.any(v)}
-    # inputs at 0 (pull-up delay, extra alpha, boostback reserve at the baseline) get no
-    # relative step: OpenMDAO falls back to its 1e-12 minimum step, so both sides are noise
-    # there (reported in the branch's notes); they are left out here
-    # delta_v_total (Tsiolkovsky on the masses) is smooth: 1e-4 measured. The others come
-    # out of the event-driven flight, and the declared step of 1e-4 is close to its noise:
-    # measured up to 9 % (downrange at landing), 37 % (gliding range w.r.t. the nose radius,
-    # staging velocity w.r.t. s_ref) against the reference. The bound catches a wrong sign,
-    # a missing dependence or a collapsed step (all 100 % or more), not that noise.
-    tol = {"first_stage:delta_v:total": 1e-3, "return:downrange_at_landing": 0.5,
-           "return:effective_gliding_range": 0.5, "staging:velocity": 0.5, "staging:altitude": 0.5}
+# ------------------------------------------------------------------- first-stage flight
+BLOCK_OF = ("return:downrange_at_landing", "staging:velocity", "staging:altitude", "first_stage:delta_v:total")
+# block inputs: the flight's own (masses, thrust, staging angle) and the geometry (each a
+# table build: the wing's span and sweep, the fuselage length)
+BLOCK_WRT = ("first_stage:dry_mass", "first_stage:propellant_mass", "upper_stage:total_mass",
+             "first_stage:thrust_vac", "trajectory:staging_flight_path_angle",
+             "first_stage:wing:panels:span", "first_stage:wing:panels:le_sweep", "first_stage:fuselage_length")
+GEOMETRY = BLOCK_WRT[5:]
+
+
+@pytest.fixture(scope="module")
+def flight_block(baseline_mission):
+    """The first-stage flight block as the Mission builds it (aero, then trajectory, promoted
+    whole, approx_totals FIRST_STAGE_APPROX), its components copies of the baseline Mission's
+    with their options, its inputs at the Mission's values; run."""
+    prob = om.Problem(reports=False)
+    block = prob.model.add_subsystem("first_stage_flight", om.Group(), promotes=["*"])
+    sources = []
+    for cls in (Aerodynamics, FirstStageTrajectoryComp):
+        src = next(baseline_mission.model.system_iter(typ=cls, recurse=True))
+        block.add_subsystem(src.name, cls(**dict(src.options.items())), promotes=["*"])
+        sources.append(src)
+    block.approx_totals(**FIRST_STAGE_APPROX)
+    made = {n.rsplit(".", 1)[-1] for s in sources for n, _ in s.list_outputs(out_stream=None)}
+    for src in sources:  # inputs shared by both components get one value: the Mission's
+        for name, meta in src.list_inputs(val=True, units=True, out_stream=None):
+            if name.rsplit(".", 1)[-1] not in made:
+                prob.model.set_input_defaults(name.rsplit(".", 1)[-1], np.array(meta["val"]), units=meta["units"])
+    prob.setup()
+    prob.run_model()
+    for of in BLOCK_OF:  # the block is the Mission's: the same flight
+        assert prob.get_val(of)[0] == baseline_mission.get_val(of)[0], of
+    return prob
+
+
+def _central(prob, wrt, rel):
+    """Central difference of BLOCK_OF w.r.t. ``wrt`` at a relative step ``rel``."""
+    x0 = prob.get_val(wrt).copy()
+    h = rel * float(np.abs(x0).max())
+    runs = []
+    for sign in (1.0, -1.0):
+        prob.set_val(wrt, x0 + sign * h)
+        prob.run_model()
+        runs.append(np.array([prob.get_val(of)[0] for of in BLOCK_OF]))
+    prob.set_val(wrt, x0)
+    prob.run_model()
+    return (runs[0] - runs[1]) / (2.0 * h)
+
+
+def test_first_stage_flight_block_totals(flight_block):
+    """The block's semi-totals (forward differences, relative step 3e-3: FIRST_STAGE_APPROX)
+    against central differences of the block at relative steps 3e-3 and 1e-3 (the flight is
+    smooth only down to ~1e-4 relative changes of its inputs, FIRST_STAGE_APPROX's noise
+    study), for every pair where a 1 % change of the input moves the output by >= 1e-4 of
+    its scale (the Tsiolkovsky delta-V does not depend on the staging angle or the geometry).
+
+    Measured (baseline): w.r.t. the flight's own inputs (masses, thrust, staging angle) the
+    references agree within 1.4e-3 and the semi-totals are within 1.4e-2 of the finer one
+    (the staging altitude w.r.t. the staging angle: the forward difference's truncation).
+    W.r.t. the geometry (each point a table build) the references agree within 1.6e-2 (at
+    1e-2 against 3e-3 they differ by up to 3 %, across the table's kinks) and the semi-totals
+    are within 3.5e-2 (the landing downrange w.r.t. the fuselage length)."""
+    prob = flight_block
+    jac = prob.compute_totals(of=list(BLOCK_OF), wrt=list(BLOCK_WRT))
+    scales = _output_scales(next(prob.model.system_iter(typ=FirstStageTrajectoryComp, recurse=True)))
     checked = 0
-    for (of, wrt), (e, sens) in err.items():
-        if of in tol and wrt not in zero and np.asarray(inputs[wrt]).size == 1 and sens >= 1e-2:
-            assert e <= tol[of], (of, wrt, e)
+    for wrt in BLOCK_WRT:
+        converged, rel = (2e-2, 5e-2) if wrt in GEOMETRY else (3e-3, 2e-2)
+        wide, fine = _central(prob, wrt, 3e-3), _central(prob, wrt, 1e-3)
+        x = float(np.abs(prob.get_val(wrt)).max())
+        for k, of in enumerate(BLOCK_OF):
+            if abs(fine[k]) * x / scales[of] < 1e-2:
+                continue
+            model = float(jac[of, wrt][0, 0])
+            assert wide[k] == pytest.approx(fine[k], rel=converged), (of, wrt, "reference not converged")
+            assert model == pytest.approx(fine[k], rel=rel), (of, wrt, model, fine[k], wide[k])
             checked += 1
     assert checked >= 25
