@@ -31,7 +31,10 @@ GUIDED = {"upper_stage.guidance": "optimal", "upper_stage.steering": []}  # case
 
 # complex-step partials (Eq. 2.9-2.32 in plain numpy) against central differences of a
 # relative step 1e-6 and 1e-7 (truncation ~1e-12, roundoff ~1e-9 of the derivative); an
-# input at 0 (the baseline's boat-tail, trailing-edge offsets) gets an absolute 1e-6
+# input at 0 (the baseline's boat-tail, trailing-edge offsets) gets an absolute 1e-6.
+# Measured (worst pair, relative to the finer reference): planform 2.5e-9, geometry 7.2e-8,
+# upper-stage mass 2.8e-7, first-stage mass 1.6e-7; the references agree to 2.6e-7;
+# take-off mass 3.6e-16 of the complex step
 CS_VS_FD = dict(method="fd", steps=(1e-6, 1e-7), minimum_step=1e-6, converged_rtol=1e-6, converged_atol=1e-8,
                 atol=1e-8, rtol=1e-6)
 VEHICLE_CHECKS = {
@@ -154,6 +157,35 @@ def test_upper_stage_guided_partials(upper_stage_guided):
                 assert np.abs(ref).max() * 2 * h * x < ACTIVE_MARGIN, (wrt, h, ref)
             checked += 1
     assert checked == 24  # both constraints against the 12 inputs of the sensitivities
+
+
+def test_upper_stage_ode_partials(baseline_mission):
+    """UpperStageODE, the dynamics of the Dymos reference solve (Eq. 3.14-3.18, 3.24-3.25),
+    analytic and diagonal per node, against central differences of a relative 1e-6 and 1e-7
+    at 8 states sampled along the
+    baseline upper stage's flight (its history: burns and coast), with the stage's vacuum
+    thrust and mass flow (Dymos builds it with one node per collocation point). Measured:
+    within 1.1e-8 of the references, which agree to 1.0e-8."""
+    usd = pytest.importorskip("tsto_mdo.trajectory.upper_stage_dymos")  # needs Dymos
+    from tsto_mdo.constants import R_EARTH
+    from tsto_mdo.groups.mission import mission_histories
+    h = mission_histories(baseline_mission).upper_stage.history
+    idx = np.linspace(0, h.time.size - 1, 8).astype(int)
+    prob = om.Problem(reports=False)
+    comp = prob.model.add_subsystem("ode", usd.UpperStageODE(num_nodes=idx.size), promotes=["*"])
+    prob.setup(force_alloc_complex=True)
+    for name, val in (("r", R_EARTH + h.altitude[idx]), ("V", h.velocity[idx]), ("gamma", h.gamma[idx]),
+                      ("m", h.mass[idx]), ("alpha", h.alpha[idx])):
+        prob.set_val(name, val)
+    prob.set_val("thrust", baseline_mission.get_val("upper_stage:thrust_vac", units="N"), units="N")
+    prob.set_val("mass_flow", baseline_mission.get_val("upper_stage:mass_flow", units="kg/s"), units="kg/s")
+    prob.run_model()
+    # gravity() (tsto_mdo/environment/gravity.py) takes real altitudes only: no complex step.
+    # scaled_atol 1e-8: the roundoff of a central difference where a derivative is 0 (the
+    # coast's alpha = 0: dV_dot/dalpha = -T sin(alpha)/m)
+    checked = run_partials_test(prob, comp, method="fd", steps=(1e-6, 1e-7), converged_rtol=1e-5,
+                                atol=0.0, rtol=1e-5, scaled_atol=1e-8)
+    assert len(checked) >= 20
 
 
 # ----------------------------------------------------------------------------- coverage
