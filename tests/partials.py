@@ -89,13 +89,17 @@ def run_partials_test(prob: om.Problem, comp: om.ExplicitComponent, *, method: s
 
 
 def reference_partials(prob: om.Problem, comp: om.ExplicitComponent, *, method: str, steps=None,
-                       step_calc: str = "rel_avg", minimum_step: float | None = None) -> dict:
+                       step_calc: str = "rel_avg", minimum_step: float | None = None,
+                       dense: bool = False) -> dict:
     """{(of, wrt): check_partials data} of the declared pairs of ``comp``: ``J_fwd`` its
     partials, ``J_fd`` the complex step (``method`` "cs") or the list of central
-    differences at the two ``steps`` (``method`` "fd")."""
+    differences at the two ``steps`` (``method`` "fd"). A declared pair that is zero at the
+    point fails (tests/partials_check.py) unless ``dense``: the component declares every
+    pair, by finite differences, without a sparsity to check."""
     kwargs = dict(method=method, includes=[comp.pathname], out_stream=None, compact_print=True)
+    check = (lambda p, c, **kw: p.check_partials(**kw)) if dense else check_partials_declared
     if method == "cs":
-        data = _copied(check_partials_declared(prob, comp, **kwargs)[comp.pathname])
+        data = _copied(check(prob, comp, **kwargs)[comp.pathname])
     else:
         if steps is None or len(steps) != 2:
             raise ValueError("method 'fd' needs two steps (the reference's convergence)")
@@ -105,7 +109,7 @@ def reference_partials(prob: om.Problem, comp: om.ExplicitComponent, *, method: 
         # one check_partials per step, its arrays copied at once: OpenMDAO 3.45 returns the
         # component's own buffer as J_fd of a declared pair, overwritten by the next step
         # (given a list of steps, every step's J_fd is the last one's)
-        runs = [_copied(check_partials_declared(prob, comp, step=h, **kwargs)[comp.pathname]) for h in steps]
+        runs = [_copied(check(prob, comp, step=h, **kwargs)[comp.pathname]) for h in steps]
         data = runs[0]
         for key, v in data.items():
             v["J_fd"] = [r[key]["J_fd"] for r in runs]

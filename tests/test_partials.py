@@ -1,6 +1,7 @@
 """Partials checks of the components whose partials the other tests leave out:
-the aerodynamics (finite differences inside, checked against central differences of
-another step), OpenAeroStruct's ``run_test`` pattern: check_partials plus an assertion."""
+the aerodynamics (finite differences, checked against central differences at two other
+steps that agree), and the declared sparsity of the vehicle components;
+OpenAeroStruct's ``run_test`` pattern (tests/partials.py): check_partials plus an assertion."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -11,6 +12,7 @@ import openmdao.api as om
 from tsto_mdo.case import load_case
 from tsto_mdo.components.aero import TABLE_SETTINGS, Aerodynamics
 from tsto_mdo.components.planform import PlanformComp
+from partials import reference_partials
 from partials_check import check_partials_declared
 
 BASELINE = Path(__file__).resolve().parents[1] / "cases" / "baseline.toml"
@@ -36,18 +38,20 @@ def test_aerodynamics_partials():
     prob.set_val("first_stage:fuselage:nose_radius", 0.05, units="m")
     prob.run_model()
     # minimum_step: the fin's trailing edge stays at the base (0), where a relative step is
-    # the minimum step, here the component's own 1e-5 scale rather than OpenMDAO's 1e-12
-    data = prob.check_partials(method="fd", form="central", step=1e-5, step_calc="rel_avg",
-                               minimum_step=1e-5, out_stream=None, compact_print=True)
-    d = data["aero"]
+    # the minimum step, here the component's own 1e-5 scale rather than OpenMDAO's 1e-12.
+    # Reference: central differences at relative steps 1e-4 and 1e-5, which must agree
+    # (converged: measured within 2.2e-5 of each pair's largest entry)
+    data = reference_partials(prob, prob.model.aero, method="fd", steps=(1e-4, 1e-5), minimum_step=1e-5,
+                              dense=True)  # every output w.r.t. every input, by differences
     checked = 0
-    for (of, wrt), v in d.items():
-        if "J_fwd" not in v:
-            continue  # not declared: alpha of max L/D, the grid's discrete argmax
-        fwd, fd = np.asarray(v["J_fwd"]), np.asarray(v["J_fd"])
+    for (of, wrt), v in data.items():  # declared pairs only (not: alpha of max L/D, a grid argmax)
+        fwd = np.asarray(v["J_fwd"])
+        wide, fd = v["J_fd"]
         scale = max(np.abs(fd).max(), 1e-8)
-        # forward (1e-6) against central (1e-5) differences: they agree to truncation error
-        assert np.abs(fwd - fd).max() <= 2e-3 * scale + 1e-7, (of, wrt, np.abs(fwd - fd).max(), scale)
+        assert np.abs(wide - fd).max() <= 5e-4 * scale + 1e-7, (of, wrt, "reference not converged")
+        # the declared forward differences (1e-6) against the finer reference: within its
+        # truncation error (measured: 3.8e-5 of the pair's largest entry)
+        assert np.abs(fwd - fd).max() <= 5e-4 * scale + 1e-7, (of, wrt, np.abs(fwd - fd).max(), scale)
         checked += int(np.abs(fd).max() > 1e-6)
     assert checked >= 20  # the tables do depend on the geometry
 
