@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from case_component import case_problem
-
+from regression import regression
 from tsto_mdo.aero.tables import build_aero_table_from_case
 from tsto_mdo.case import load_case, with_overrides
 from tsto_mdo.components.geometry import GeometryComp
@@ -201,6 +201,10 @@ def test_plume_relief_is_the_power_on_build_up(baseline):
     assert np.all(t.extra["cd_plume_relief"] > 0)
 
 
+LATTICE_PROVENANCE = ("AVLBackend().polar of aero_geometry_from_case(cases/baseline.toml) at M 0.3, "
+                      "fuselage 15.6 and 15.7 m, first pinned at commit d60a5a9 (2026-12-17)")
+
+
 def test_the_lattice_depends_on_the_fuselage_length(monkeypatch):
     """Why a propellant-only step (it moves only the fuselage length) re-solves AVL: the
     lattice is not independent of the length. The fuselage plate runs from the nose to the
@@ -219,7 +223,10 @@ def test_the_lattice_depends_on_the_fuselage_length(monkeypatch):
         AVLBackend.clear_cache()
         geom = aero_geometry_from_case(config, body_shape(length, 3.36, 0.25 * np.pi * 2.4**2, np.pi * 2.4))
         polars.append(AVLBackend().polar(geom, np.array([0.3])))
-    assert polars[0].cl_alpha[0] == pytest.approx(3.22296072, rel=1e-8)
+    # regression values (AVL's lattice of the baseline; a change: the lattice, the mesh or
+    # AVL moved); what the test needs is the last two lines, the dependence on the length
+    assert polars[0].cl_alpha[0] == regression(3.22296072, rel=1e-8, provenance=LATTICE_PROVENANCE)
     assert polars[1].cl_alpha[0] == pytest.approx(polars[0].cl_alpha[0], rel=1e-8)
-    assert polars[2].cl_alpha[0] / polars[0].cl_alpha[0] - 1.0 == pytest.approx(-1.064e-4, rel=0.01)
+    assert polars[2].cl_alpha[0] / polars[0].cl_alpha[0] - 1.0 == regression(-1.064e-4, rel=0.01,
+                                                                             provenance=LATTICE_PROVENANCE)
     assert polars[2].info["polar_cache"]["solved"] == 1

@@ -13,6 +13,7 @@ import numpy as np
 import openmdao.api as om
 import pytest
 
+from regression import regression
 from tsto_mdo.aero.avl import AVLBackend, AVLMesh, build_input_dict
 from tsto_mdo.aero.backend import get_backend
 from tsto_mdo.aero.geometry import aero_geometry_from_case
@@ -192,7 +193,11 @@ def test_cranked_alternative_wing_against_avl():
     a = AVLBackend().polar(g, [0.3])
     assert v.info["lattice_area"] > g.planform.area  # wing + nose plate, checked in polar()
     assert v.cl_alpha[0] == pytest.approx(a.cl_alpha[0], rel=0.03)  # measured +1.6 %
-    assert v.k_induced[0] / a.k_induced[0] == pytest.approx(1.079, rel=0.02)  # measured +7.9 %
+    # a regression value (the two lattices' induced-drag factors differ by +7.9 %; a change: a
+    # back end's mesh or solver moved)
+    assert v.k_induced[0] / a.k_induced[0] == regression(
+        1.079, rel=0.02, provenance="VSPAERO against AVL polars of cases/alternative_wing.toml at M 0.3, "
+                                    "first pinned at commit a4d3757 (2026-12-16)")
 
 
 @needs_openvsp
