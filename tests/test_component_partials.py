@@ -194,8 +194,10 @@ def _checked_here():
 
 
 def _model_class(comp):
-    """The tsto_mdo component class of ``comp`` (the Mission's discipline wrappers subclass it)."""
-    return next((k for k in type(comp).__mro__ if k.__module__.startswith("tsto_mdo.")), None)
+    """The class that sets ``comp`` up (the Mission's discipline wrappers subclass it), or None
+    for OpenMDAO's own (a BalanceComp)."""
+    cls = next(k for k in type(comp).__mro__ if "setup" in vars(k))
+    return cls if cls.__module__.startswith("tsto_mdo.") else None
 
 
 def test_every_component_is_checked():
@@ -205,6 +207,7 @@ def test_every_component_is_checked():
     found = set()
     for overrides in ({}, GUIDED):
         prob = build_mission_problem(with_overrides(load_case(BASELINE), overrides))
+        prob.final_setup()  # the partials some components declare in setup_partials
         for comp in prob.model.system_iter(typ=om.ExplicitComponent, recurse=True):
             if comp.pathname.startswith("_auto_ivc"):
                 continue
