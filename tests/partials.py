@@ -46,6 +46,7 @@ def alone(prob: om.Problem, cls: type, force_alloc_complex: bool = False, option
     p = om.Problem(reports=False)
     p.model.add_subsystem("c", new, promotes=["*"])
     p.setup(force_alloc_complex=force_alloc_complex)
+    p.final_setup()
     shapes = {name.rsplit(".", 1)[-1]: np.shape(meta["val"])
               for name, meta in new.list_inputs(val=True, out_stream=None)}
     for name, val, units in values:

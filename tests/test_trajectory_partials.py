@@ -88,10 +88,11 @@ def flight_block(baseline_mission):
         sources.append(src)
     block.approx_totals(**FIRST_STAGE_APPROX)
     made = {n.rsplit(".", 1)[-1] for s in sources for n, _ in s.list_outputs(out_stream=None)}
-    for src in sources:  # inputs shared by both components get one value: the Mission's
-        for name, meta in src.list_inputs(val=True, units=True, out_stream=None):
-            if name.rsplit(".", 1)[-1] not in made:
-                prob.model.set_input_defaults(name.rsplit(".", 1)[-1], np.array(meta["val"]), units=meta["units"])
+    inputs = {name.rsplit(".", 1)[-1]: (np.array(meta["val"]), meta["units"]) for src in sources
+              for name, meta in src.list_inputs(val=True, units=True, out_stream=None)}
+    for name, (val, units) in inputs.items():  # one value per promoted input: the Mission's
+        if name not in made:
+            prob.model.set_input_defaults(name, val, units=units)
     prob.setup()
     prob.run_model()
     for of in BLOCK_OF:  # the block is the Mission's: the same flight
