@@ -19,6 +19,8 @@ partials (:func:`declared_methods`):
 """
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import openmdao.api as om
 from openmdao.utils.assert_utils import assert_check_partials
@@ -98,7 +100,7 @@ def reference_partials(prob: om.Problem, comp: om.ExplicitComponent, *, method: 
     point fails (tests/partials_check.py) unless ``dense``: the component declares every
     pair, by finite differences, without a sparsity to check."""
     kwargs = dict(method=method, includes=[comp.pathname], out_stream=None, compact_print=True)
-    check = (lambda p, c, **kw: p.check_partials(**kw)) if dense else check_partials_declared
+    check = _check_dense if dense else check_partials_declared
     if method == "cs":
         data = _copied(check(prob, comp, **kwargs)[comp.pathname])
     else:
@@ -116,6 +118,14 @@ def reference_partials(prob: om.Problem, comp: om.ExplicitComponent, *, method: 
             v["J_fd"] = [r[key]["J_fd"] for r in runs]
             v["steps"] = list(steps)
     return {k: v for k, v in data.items() if "J_fwd" in v}
+
+
+def _check_dense(prob, comp, **kwargs):
+    """``prob.check_partials(**kwargs)`` without OpenMDAO's warning on zero declared pairs
+    (a component declaring every pair has them by design)."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*has zero derivatives", category=om.DerivativesWarning)
+        return prob.check_partials(**kwargs)
 
 
 def _copied(data: dict) -> dict:
