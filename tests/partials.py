@@ -124,7 +124,7 @@ def _check_dense(prob, comp, **kwargs):
     """``prob.check_partials(**kwargs)`` without OpenMDAO's warning on zero declared pairs
     (a component declaring every pair has them by design)."""
     with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message=".*has zero derivatives", category=om.DerivativesWarning)
+        warnings.filterwarnings("ignore", message=r"(?s).*has zero derivatives", category=om.DerivativesWarning)
         return prob.check_partials(**kwargs)
 
 
