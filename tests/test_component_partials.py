@@ -17,6 +17,7 @@ import openmdao.api as om
 import pytest
 
 from partials import alone, declared_methods, reference_partials, run_partials_test
+from tsto_mdo import names
 from tsto_mdo.case import load_case, with_overrides
 from tsto_mdo.components.geometry import GeometryComp
 from tsto_mdo.components.mass import FirstStageMass, TakeoffMass, UpperStageMass
@@ -140,7 +141,8 @@ def test_upper_stage_guided_partials(upper_stage_guided):
     from tsto_mdo.trajectory.upper_stage_sensitivity import ACTIVE_MARGIN
     prob, comp = upper_stage_guided
     assert comp.options["guidance"] == "optimal"
-    rem, margin = "upper_stage:propellant_remaining", "upper_stage:coast_floor_margin"
+    rem, margin = (names.variable(k) for k in ("upper_stage.propellant_remaining_kg",
+                                               "upper_stage.coast_floor_margin_km"))
     data = reference_partials(prob, comp, method="fd", steps=(1e-4, 3e-5))
     assert abs(prob.get_val(margin)[0]) < ACTIVE_MARGIN  # the floor binds
     y = abs(prob.get_val(rem)[0])
@@ -177,8 +179,9 @@ def test_upper_stage_ode_partials(baseline_mission):
     for name, val in (("r", R_EARTH + h.altitude[idx]), ("V", h.velocity[idx]), ("gamma", h.gamma[idx]),
                       ("m", h.mass[idx]), ("alpha", h.alpha[idx])):
         prob.set_val(name, val)
-    prob.set_val("thrust", baseline_mission.get_val("upper_stage:thrust_vac", units="N"), units="N")
-    prob.set_val("mass_flow", baseline_mission.get_val("upper_stage:mass_flow", units="kg/s"), units="kg/s")
+    thrust, flow = (names.variable(k) for k in ("upper_stage.thrust_vac_kN", "upper_stage.mass_flow_kg_s"))
+    prob.set_val("thrust", baseline_mission.get_val(thrust, units="N"), units="N")
+    prob.set_val("mass_flow", baseline_mission.get_val(flow, units="kg/s"), units="kg/s")
     prob.run_model()
     # gravity() (tsto_mdo/environment/gravity.py) takes real altitudes only: no complex step.
     # scaled_atol 1e-8: the roundoff of a central difference where a derivative is 0 (the

@@ -22,6 +22,7 @@ import openmdao.api as om
 import pytest
 
 from partials import alone, reference_partials
+from tsto_mdo import names
 from tsto_mdo.components.aero import Aerodynamics
 from tsto_mdo.components.first_stage_trajectory import FirstStageTrajectoryComp
 from tsto_mdo.components.upper_stage_trajectory import UpperStageTrajectory
@@ -65,12 +66,15 @@ def test_upper_stage_trajectory_partials(baseline_mission):
 
 
 # ------------------------------------------------------------------- first-stage flight
-BLOCK_OF = ("return:downrange_at_landing", "staging:velocity", "staging:altitude", "first_stage:delta_v:total")
+# by their summary and case keys (tsto_mdo.names derives the variables' names)
+BLOCK_OF = tuple(names.variable(k) for k in ("return.downrange_at_landing_km", "staging.velocity_m_s",
+                                              "staging.altitude_km", "first_stage.delta_v_m_s.total"))
 # block inputs: the flight's own (masses, thrust, staging angle) and the geometry (each a
 # table build: the wing's span and sweep, the fuselage length)
-BLOCK_WRT = ("first_stage:dry_mass", "first_stage:propellant_mass", "upper_stage:total_mass",
-             "first_stage:thrust_vac", "trajectory:staging_flight_path_angle",
-             "first_stage:wing:panels:span", "first_stage:wing:panels:le_sweep", "first_stage:fuselage_length")
+BLOCK_WRT = tuple(names.variable(k) for k in (
+    "first_stage.dry_mass_kg", "first_stage.propellant_mass_kg", "upper_stage.total_mass_kg",
+    "first_stage.thrust_vac_kN", "trajectory.staging_flight_path_angle_deg",
+    "first_stage.wing.panels[i].span_m", "first_stage.wing.panels[i].le_sweep_deg", "first_stage.fuselage_length_m"))
 GEOMETRY = BLOCK_WRT[5:]
 
 
