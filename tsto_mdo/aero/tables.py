@@ -26,7 +26,6 @@ model evaluations with an unchanged planform do not rebuild them.
 """
 from __future__ import annotations
 
-import dataclasses
 import time
 from collections import OrderedDict
 

@@ -15,8 +15,6 @@ at the same point free.
 """
 from __future__ import annotations
 
-import dataclasses
-import typing
 
 import numpy as np
 import openmdao.api as om
@@ -27,7 +25,7 @@ from ..aero.geometry import LAYOUT_CHOICES, AeroGeometry, aero_geometry, layout_
 from ..aero.tables import alpha_grid, build_aero_table, mach_grids
 from ..case import Aero, CaseConfig, Uncertainty, VerticalTail
 from ..physics.geometry import body_shape
-from .case_io import add_case_input, case_choices
+from .case_io import add_case_input, case_choices, schema_options
 from .geometry import PlacementError
 
 W = "first_stage:wing:panels:"  # the case's panel arrays (tsto_mdo.names)
@@ -45,24 +43,10 @@ AERO_FIGURES = ("max_lift_to_drag_subsonic", "max_lift_to_drag_subsonic_mach", "
                 "alpha_max_lift_to_drag_mach_0_3_deg", "reference_area_m2")
 
 
-def _table_settings() -> tuple[tuple[str, dict], ...]:
-    """The [aero] keys the table builder reads (all but the excrescence fraction, an input),
-    each with its declare() arguments: the schema's default, and its type or allowed values."""
-    hints = typing.get_type_hints(Aero)
-    out = []
-    for field in dataclasses.fields(Aero):
-        if field.name == "excrescence_drag_fraction":
-            continue
-        hint, kw = hints[field.name], {"default": field.default, "desc": f"aero.{field.name} (tsto_mdo.case.Aero)"}
-        if typing.get_origin(hint) is typing.Literal:
-            kw["values"] = case_choices(Aero, field.name)
-        else:
-            kw["types"] = (int, float) if hint is float else typing.get_origin(hint) or hint
-        out.append((field.name, kw))
-    return tuple(out)
-
-
-TABLE_SETTINGS = _table_settings()
+# the [aero] keys the table builder reads (all but the excrescence fraction, an input), each with
+# its declare() arguments: the schema's default, and its type or allowed values
+TABLE_SETTINGS = tuple((name, kw) for name, _path, kw in
+                       schema_options(Aero(), "aero", skip=("excrescence_drag_fraction",)))
 
 
 class Aerodynamics(om.ExplicitComponent):

@@ -15,6 +15,7 @@ from typing import Any, Callable
 import openmdao.api as om
 
 from .. import names
+from ..case import type_hints
 
 
 def add_case_input(comp: om.ExplicitComponent, key: str, val: Any = 1.0, *, units: str | None = "key",
@@ -55,4 +56,32 @@ def set_case_input_defaults(group: om.Group, config, skip: tuple[str, ...] = ())
 def case_choices(section: type, field: str) -> tuple:
     """The values a case key of ``Literal`` type allows (the schema's own list), for the
     ``values`` of a component option that holds the key's choice."""
-    return typing.get_args(typing.get_type_hints(section)[field])
+    return typing.get_args(type_hints(section)[field])
+
+
+def _option_kwargs(key: str, default: Any, meta: dict, hint: Any) -> dict:
+    """declare() arguments of the option holding case key ``key``: the schema's default, its
+    type or allowed values, its range, and a description naming the key."""
+    kw = {"default": default, "desc": f"{key} (tsto_mdo.case)"}
+    if typing.get_origin(hint) is typing.Literal:
+        kw["values"] = typing.get_args(hint)
+        return kw
+    kw["types"] = (int, float) if hint is float else typing.get_origin(hint) or hint
+    if hint in (int, float):  # a list key's range is per item: the loader checks it
+        kw.update(lower=meta.get("lo"), upper=meta.get("hi"))
+        if meta.get("lo") is not None or meta.get("hi") is not None:
+            kw["desc"] += f", in [{meta.get('lo')}, {meta.get('hi')}]" + (" (lower bound excluded)"
+                                                                         if meta.get("lo_open") else "")
+    return kw
+
+
+def schema_options(section: Any, prefix: str, skip: tuple[str, ...] = ()) -> tuple[tuple[str, str, dict], ...]:
+    """(option name, key path under the section, declare() arguments) of every key of a case
+    section (``section``: its default instance; ``prefix``: its table, e.g. ``"aero"``) but
+    ``skip``: the switches and settings a component takes as options, visible in the N2.
+    Nested tables are flattened with ``_`` (``reentry.max_aoa_deg`` -> ``reentry_max_aoa_deg``)."""
+    out = [(path.replace(".", "_"), path, _option_kwargs(f"{prefix}.{path}", default, meta, hint))
+           for path, default, meta, hint in names.case_leaves(section) if path not in skip]
+    if len({name for name, _p, _kw in out}) != len(out):
+        raise TypeError(f"two [{prefix}] keys flatten to one option name; rename one in tsto_mdo.case")
+    return tuple(out)

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import typing
 
 import numpy as np
 import openmdao.api as om
@@ -33,10 +32,10 @@ import openmdao.api as om
 from .. import names
 from ..aero.table import AeroTable
 from ..aero.tables import alpha_grid, mach_grids
-from ..case import CaseConfig, Trajectory
+from ..case import CaseConfig, Trajectory, type_hints
 from ..trajectory.first_stage import FirstStageInputs, simulate_first_stage
 from ..trajectory.states import StageThrust
-from .case_io import add_case_input
+from .case_io import add_case_input, schema_options
 
 FD_STEP = 1e-4  # relative forward-difference step (see module docstring)
 
@@ -63,40 +62,14 @@ SWEPT = ("staging_flight_path_angle_deg", "boostback.reserve_fraction", "ascent.
          "ascent.pullup_extra_aoa_deg")
 
 
-def _option_kwargs(path: str, default, meta: dict, hint) -> dict:
-    """declare() arguments of the option of [trajectory] key ``path``: the schema's default,
-    its type or allowed values, its range, and a description naming the case key."""
-    kw = {"default": default, "desc": f"trajectory.{path} (tsto_mdo.case.Trajectory)"}
-    if typing.get_origin(hint) is typing.Literal:
-        kw["values"] = typing.get_args(hint)
-        return kw
-    kw["types"] = (int, float) if hint is float else typing.get_origin(hint) or hint
-    if hint is not bool:
-        kw.update(lower=meta.get("lo"), upper=meta.get("hi"))
-        if meta.get("lo") is not None or meta.get("hi") is not None:
-            kw["desc"] += f", in [{meta.get('lo')}, {meta.get('hi')}]" + (" (lower bound excluded)"
-                                                                         if meta.get("lo_open") else "")
-    return kw
-
-
-def _trajectory_settings() -> tuple[tuple[str, str, dict], ...]:
-    """(option name, path under [trajectory], declare() arguments) of every key of the
-    Trajectory schema but the inputs (``SWEPT``), by the schema walk of tsto_mdo.names."""
-    out = [(path.replace(".", "_"), path, _option_kwargs(path, default, meta, hint))
-           for path, default, meta, hint in names.case_leaves(Trajectory()) if path not in SWEPT]
-    if len({name for name, _p, _kw in out}) != len(out):
-        raise TypeError("two [trajectory] keys flatten to one option name; rename one in tsto_mdo.case")
-    return tuple(out)
-
-
-TRAJECTORY_SETTINGS = _trajectory_settings()
+TRAJECTORY_SETTINGS = schema_options(Trajectory(), "trajectory", skip=SWEPT)
 
 
 @functools.cache
 def _fields(cls: type) -> tuple[tuple[str, type | None], ...]:
     """(field name, its section class or None for a leaf) of a schema dataclass; cached: the
     type hints are evaluated from strings, ~9/10 of an uncached assembly's time."""
-    hints = typing.get_type_hints(cls)
+    hints = type_hints(cls)
     return tuple((f.name, hints[f.name] if isinstance(hints[f.name], type) and dataclasses.is_dataclass(
         hints[f.name]) else None) for f in dataclasses.fields(cls))
 
