@@ -24,7 +24,7 @@ EXEMPT = "# import-graph:"
 LAYERS = {
     "cli": 9, "drivers": 8, "uq": 8, "reporting": 7, "groups": 6, "components": 5, "trajectory": 4,
     "aero": 3, "physics": 2, "environment": 2,
-    "case": 1, "names": 1, "constants": 1, "outdir": 1, "data": 1, "optimizer_drivers": 1, "__init__": 1,
+    "case": 1, "registry": 1, "names": 1, "constants": 1, "outdir": 1, "data": 1, "optimizer_drivers": 1, "__init__": 1,
 }
 
 

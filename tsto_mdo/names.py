@@ -1,11 +1,9 @@
-"""One name per quantity: the OpenMDAO variable name of a case key or a summary key.
+"""Key paths and the model's variables: the OpenMDAO variable name and units of a case key or a summary key.
 
 The case file (docs/case_file.md) and the run summary (docs/summary_json.md) name every quantity a user
 sets or reads by a dotted key path: ``first_stage.wing.panels[0].span_m``,
-``return.downrange_at_landing_km``. The model's promoted variable is that path with its
-separators turned into ``:``, the item index dropped (a panel or steering list is one
-array variable) and the unit suffix turned into the variable's units, as OpenConcept names
-its data ``ac|geom|wing|S_ref``::
+``return.downrange_at_landing_km``. Each key is an entry of the registry
+(:mod:`tsto_mdo.registry`), which gives its promoted variable and its units::
 
     first_stage.wing.panels[0].span_m       -> first_stage:wing:panels:span   [m], item 0
     first_stage.engine.chamber_pressure_MPa -> first_stage:engine:chamber_pressure [MPa]
@@ -13,8 +11,8 @@ its data ``ac|geom|wing|S_ref``::
     upper_stage.propellant_mass_fraction    -> upper_stage:propellant_mass_fraction
 
 So the case key is also the optimizer's design-variable name, the DOE factor and output
-name, the constraint name and the summary key: no table joins them. Which keys are model
-inputs or outputs is asked of the model itself (:func:`model_names`), not listed by hand.
+name, the constraint name and the summary key. Which keys are model inputs or outputs is
+asked of the model itself (:func:`model_names`), not listed by hand.
 """
 from __future__ import annotations
 
@@ -25,32 +23,24 @@ from typing import Any, Iterator
 
 import numpy as np
 
-# unit suffix of a key segment -> OpenMDAO units (longest first: "_kg_s" before "_s")
-UNIT_SUFFIXES = (
-    ("_kW_m2", "kW/m**2"), ("_kg_m3", "kg/m**3"), ("_kg_s", "kg/s"), ("_m_s", "m/s"),
-    ("_MPa", "MPa"), ("_kPa", "kPa"), ("_kN", "kN"), ("_km", "km"), ("_kg", "kg"),
-    ("_m2", "m**2"), ("_m3", "m**3"), ("_deg", "deg"), ("_ft", "ft"), ("_m", "m"), ("_s", "s"),
-)
-_INDEX = re.compile(r"\[(\d+|i)\]")
+from . import registry
 
 
-def _split_units(segment: str) -> tuple[str, str | None]:
-    for suffix, units in UNIT_SUFFIXES:
-        if segment.endswith(suffix) and len(segment) > len(suffix):
-            return segment[: -len(suffix)], units
-    return segment, None
+def _entry(key: str) -> registry.Quantity:
+    try:
+        return registry.lookup(key)
+    except KeyError:
+        raise KeyError(f"'{key}' is not a case or summary key (tsto_mdo.registry)") from None
 
 
 def variable(key: str) -> str:
-    """The promoted variable name of a case or summary key path (see the module doc)."""
-    parts = [_split_units(p)[0] for p in _INDEX.sub("", key).split(".")]
-    return ":".join(parts)
+    """The promoted variable name of a case or summary key path (its registry entry)."""
+    return _entry(key).variable
 
 
 def units(key: str) -> str | None:
-    """The units of a key path, from its unit suffix (None: dimensionless)."""
-    found = [u for u in (_split_units(p)[1] for p in _INDEX.sub("", key).split(".")) if u]
-    return found[-1] if found else None
+    """The units of a key path, from its registry entry (None: dimensionless)."""
+    return _entry(key).units
 
 
 def item_index(key: str) -> int | None:
@@ -115,15 +105,10 @@ def model_names(prob, io: str) -> dict[str, dict]:
     return out
 
 
-# Summary keys that echo a case input under the summary's own spelling: summary key -> case key
-SUMMARY_ECHOES = {"first_stage.fuselage_diameter_m": "first_stage.fuselage.diameter_m",
-                  "upper_stage.payload_mass_kg": "mission.payload_mass_kg"}
-
-
 def read(prob, key: str, path: str = "") -> float:
     """The value of a summary or case key in a run problem, in the key's units
     (``path``: pathname of the group holding the variables, "" for the model)."""
-    source = variable(SUMMARY_ECHOES.get(key, key))
+    source = variable(key)
     value = prob.get_val(f"{path}.{source}" if path else source, units=units(key))
     return float(np.ravel(value)[0])
 
@@ -142,16 +127,4 @@ def nest(flat: dict[str, Any]) -> dict:
 
 def schema_keys(cls: type, prefix: str = "") -> Iterator[str]:
     """Every leaf key path (``[i]`` for list items) of the case schema class ``cls``."""
-    hints = typing.get_type_hints(cls)
-    for f in dataclasses.fields(cls):
-        if f.metadata.get("internal"):
-            continue
-        path = f"{prefix}.{f.name}" if prefix else f.name
-        typ = hints[f.name]
-        args = typing.get_args(typ)
-        if dataclasses.is_dataclass(typ):
-            yield from schema_keys(typ, path)
-        elif typing.get_origin(typ) is tuple and args and dataclasses.is_dataclass(args[0]):
-            yield from schema_keys(args[0], f"{path}[i]")
-        else:
-            yield path
+    return (key for key, _field, _hint in registry.case_fields(cls, prefix))

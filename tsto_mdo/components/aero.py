@@ -131,7 +131,7 @@ class Aerodynamics(om.ExplicitComponent):
         self.add_output("aero:max_lift_to_drag", np.ones(n_m))
         self.add_output("aero:alpha_max_lift_to_drag", np.ones(n_m), units="deg")
         for key in AERO_FIGURES:  # the summary's figures of the table (AeroTable.summary_figures)
-            self.add_output(names.variable("aero." + key), 1.0, units=names.units(key))
+            self.add_output(names.variable("aero." + key), 1.0, units=names.units("aero." + key))
         # relative steps; an input at 0 (a fin's trailing edge at the base) takes the step as
         # absolute (OpenMDAO's own minimum, 1e-12, is a roundoff-sized step: 2 % noise)
         fd = dict(method="fd", step=self.options["fd_step"], step_calc="rel_avg",

@@ -144,7 +144,7 @@ class FirstStageTrajectoryComp(om.ExplicitComponent):
         for name in _BUDGET:
             self.add_output(f"first_stage:delta_v:{name}", 100.0, units="m/s", ref=1e3)
         for key, ref in _RETURN.items():
-            self.add_output(names.variable("return." + key), 0.0, units=names.units(key), ref=ref)
+            self.add_output(names.variable("return." + key), 0.0, units=names.units("return." + key), ref=ref)
         self.declare_partials("*", "*", method="fd", step=FD_STEP, step_calc="rel_avg", form="forward")
 
     def compute(self, inputs, outputs):

@@ -83,7 +83,7 @@ from .doe_report import DoeResult, check_outputs, write_csv
 
 # --------------------------------------------------------------------------- running
 def _record_names() -> list[str]:
-    return sorted({names.variable(names.SUMMARY_ECHOES.get(k, k)) for k in OUTPUTS})
+    return sorted({names.variable(k) for k in OUTPUTS})
 
 
 def _build_problem(config: CaseConfig, comm=None):

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import names
+from .. import names, registry
 from ..components.errors import discipline_from_traceback
 from ..groups.mission import DISCIPLINES
 from ..outdir import atomic_write_text
@@ -27,14 +27,14 @@ from .doe_failures import PREFIX, environment_failure_in
 
 # --------------------------------------------------------------------------- outputs
 # Recorded quantities: every summary key (docs/summary_json.md) the model computes, each read from the
-# variable its key names (tsto_mdo.names), by the discipline that computes it
+# variable its registry entry names (tsto_mdo.registry), by the discipline that computes it
 OUTPUT_DISCIPLINES: dict[str, str] = {key: d for d, keys in KEYS_BY_DISCIPLINE.items() for key in keys}
 OUTPUTS = tuple(OUTPUT_DISCIPLINES)
 DEFAULT_OUTPUTS = (
     "staging.velocity_m_s", "first_stage.delta_v_m_s.aerodynamic_loss",
     "first_stage.dry_mass_kg", "upper_stage.delta_v_m_s.total",
-    "upper_stage.propellant_remaining_kg", "return.effective_gliding_range_km",
-    "return.downrange_at_landing_km", "return.peak_heat_flux_kW_m2",
+    registry.PROPELLANT_REMAINING, "return.effective_gliding_range_km",
+    registry.DOWNRANGE_AT_LANDING, registry.PEAK_HEAT_FLUX,
 )
 
 
@@ -91,11 +91,11 @@ def _case_values(case, ok: bool) -> dict:
     valid = _valid_parts(ok, case.msg)
     vals = {}
     for key, part in OUTPUT_DISCIPLINES.items():
-        source = names.SUMMARY_ECHOES.get(key, key)
+        source = names.variable(key)
         # a key that echoes a model input is valid in every record, even a failed one
-        part = part if names.variable(source) in case.outputs else "input"
+        part = part if source in case.outputs else "input"
         try:
-            vals[key] = (float(np.asarray(case.get_val(names.variable(source),
+            vals[key] = (float(np.asarray(case.get_val(source,
                                                        units=names.units(key))).ravel()[0])
                          if part in valid else math.nan)
         except (KeyError, RuntimeError, ValueError, TypeError):

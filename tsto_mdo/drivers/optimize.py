@@ -49,25 +49,33 @@ from pathlib import Path
 
 import openmdao.api as om
 
-from .. import names
+from .. import names, registry
 from ..case import CaseConfig, CaseError, dump_case, load_case, with_overrides
-from ..groups.mission import LIMITS, Mission, mission_names
+from ..groups.mission import Mission, mission_names
 from ..groups.vehicle import VEHICLE_KEYS
 from ..optimizer_drivers import BackoffScipyOptimizeDriver, BookkeepingPyOptSparseDriver, IpoptDriver
 from ..outdir import atomic_write, atomic_write_text
 from ..reporting.mission_summary import FLIGHT_KEYS, LOAD_LIMIT_RTOL
 from ..reporting.summary import format_table, write_summary
+from ..registry import (COAST_FLOOR_MARGIN, CUTOFF_FLIGHT_PATH_ANGLE, DOWNRANGE_AT_LANDING, LIMITS, MAX_LOAD_FACTOR,
+                        PROPELLANT_REMAINING, REENTRY_FLOOR_MARGIN, REQUIREMENTS)
 from .optimizers import OptimizerChoice, resolve_optimizer
 
-# name, lower, upper, ref. Burn 1 of the upper stage must end climbing (flight-path angle
-# >= 0): then the coast rises straight to apogee, far from the 80 km floor below which the
-# analysis fails (a cut-off while descending coasts round through a low perigee).
+# name, lower, upper, ref, from the registry's requirements (tsto_mdo.registry.REQUIREMENTS).
+# Burn 1 of the upper stage must end climbing (flight-path angle >= 0): then the coast rises
+# straight to apogee, far from the 80 km floor below which the analysis fails (a cut-off
+# while descending coasts round through a low perigee).
 # Every name is a key path (tsto_mdo.names): design variables are case keys, the objective
 # and the constraints summary keys.
-UNTIGHTENED = ("upper_stage.coast_floor_margin_km",)
-DEFAULT_CONSTRAINTS = (("return.downrange_at_landing_km", None, 0.0, 10.0),
-                       ("upper_stage.propellant_remaining_kg", 0.0, None, 10.0),
-                       ("upper_stage.cutoff_flight_path_angle_deg", 0.0, None, 5.0))
+UNTIGHTENED = (COAST_FLOOR_MARGIN,)
+
+
+def _spec(key: str) -> tuple[str, float | None, float | None, float]:
+    r = REQUIREMENTS[key]
+    return r.key, r.lower, r.upper, r.ref
+
+
+DEFAULT_CONSTRAINTS = tuple(_spec(k) for k in (DOWNRANGE_AT_LANDING, PROPELLANT_REMAINING, CUTOFF_FLIGHT_PATH_ANGLE))
 
 
 def _unknown(what: str, name: str, allowed) -> CaseError:
@@ -94,7 +102,7 @@ def resolve_design_variable(name: str, config: CaseConfig, inputs: set[str]) -> 
 
 def resolve_output(what: str, name: str, outputs: set[str]) -> tuple[str, str | None]:
     """An objective or constraint (a summary key path) -> (model output, units)."""
-    if names.variable(name) not in outputs:
+    if not registry.known(name) or names.variable(name) not in outputs:
         raise _unknown(what, name, {k for k in VEHICLE_KEYS + FLIGHT_KEYS if names.variable(k) in outputs})
     return names.variable(name), names.units(name)
 
@@ -144,13 +152,13 @@ def constraint_specs(config: CaseConfig) -> list[tuple[str, float | None, float 
         # the guidance keeps the coast above the floor itself (its optimum may cut off
         # descending, through a perigee on the floor); what remains is the margin, < 0
         # only where no steering can keep it
-        del specs["upper_stage.cutoff_flight_path_angle_deg"]
-        specs["upper_stage.coast_floor_margin_km"] = (0.0, None, 1.0)
+        del specs[CUTOFF_FLIGHT_PATH_ANGLE]
+        specs[COAST_FLOOR_MARGIN] = _spec(COAST_FLOOR_MARGIN)[1:]
     if config.trajectory.reentry.max_load_factor > 0 or config.trajectory.reentry.floor_altitude_km > 0:
-        specs["return.reentry_floor_margin_km"] = (0.0, None, 1.0)  # the load-limited dive clears the floor
+        specs[REENTRY_FLOOR_MARGIN] = _spec(REENTRY_FLOOR_MARGIN)[1:]  # the load-limited dive clears the floor
     n_cap = config.trajectory.reentry.max_load_factor
     if n_cap > 0:  # the load-limited return's cap, on the whole flight's peak (its row's rule)
-        specs["return.max_load_factor"] = (None, n_cap * (1.0 + LOAD_LIMIT_RTOL), n_cap)
+        specs[MAX_LOAD_FACTOR] = (None, n_cap * (1.0 + LOAD_LIMIT_RTOL), n_cap)
     for name, attr in LIMITS:
         limit = getattr(config.limits, attr)
         if limit > 0 and (name not in specs or limit < specs[name][1]):  # the tighter of two caps
@@ -478,8 +486,8 @@ def optimize(path_or_config, out_dir: str | Path | None = None, *, verbose: bool
                                       "of them one-sided (a side fails)": driver.one_sided_gradients,
                                       "model runs (with finite differences)": model_runs,
                                       "worst constraint violation": violation, "wall time [s]": wall,
-                                      "objective": summary.get("upper_stage", {}).get("propellant_mass_fraction",
-                                                                                      float("nan"))})]
+                                      f"objective ({config.optimize.objective})": _summary_value(
+                                          summary, config.optimize.objective)})]
         + ([f"Not a success: {message}"] if message else []))
     return OptimizationResult(success=success, report=report, summary=summary, design=design, history=history,
                               wall_time=wall, iterations=iterations, evaluations=len(history),
@@ -535,3 +543,13 @@ def _write_history(history: list[dict], path: Path) -> None:
         for row in history:
             fh.write(",".join("" if row.get(k) is None else str(row.get(k)) for k in keys) + "\n")
 
+
+
+def _summary_value(summary: dict, key: str) -> float:
+    """The value of a summary key path in a run summary (NaN when the run did not compute it)."""
+    node = summary
+    for part in key.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return float("nan")
+        node = node[part]
+    return node

@@ -50,11 +50,7 @@ from ..components.first_stage_trajectory import FirstStageTrajectoryComp
 from ..components.upper_stage_trajectory import UpperStageTrajectory
 from .vehicle import Vehicle, require_aero_backend
 
-# The case's optional [limits] -> (summary key of the limited output, config attribute)
-LIMITS = (("return.peak_heat_flux_kW_m2", "max_heat_flux_kW_m2"),
-          ("return.max_dynamic_pressure_kPa", "max_dynamic_pressure_kPa"),
-          ("return.max_load_factor", "max_load_factor"),
-          ("return.landing_ground_run_m", "runway_length_m"))
+from ..registry import LIMITS  # noqa: F401  (the case's optional [limits], read here by tsto_mdo.drivers.close)
 
 
 # the mission's disciplines: each class with the mixin that times its evaluations, records

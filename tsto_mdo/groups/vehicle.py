@@ -20,7 +20,7 @@ import math
 import numpy as np
 import openmdao.api as om
 
-from .. import names
+from .. import names, registry
 from ..case import CaseConfig, CaseError
 from ..components.case_io import set_case_input_defaults
 from ..components.geometry import GeometryComp
@@ -232,19 +232,9 @@ def vehicle_and_aero_table(config: CaseConfig):
     return prob, prob.model.aero.last_run
 
 
-# the vehicle keys of the summary (docs/summary_json.md) per stage and of one stage only; each is read
-# from the model variable its key names (tsto_mdo.names)
-_STAGE_KEYS = ("total_mass_kg", "dry_mass_kg", "propellant_mass_kg", "propellant_mass_fraction",
-               "thrust_vac_kN", "thrust_sl_kN", "isp_vac_s", "isp_sl_s", "mass_flow_kg_s", "engine_length_m")
-_FIRST_STAGE_KEYS = ("fuselage_length_m", "fuselage_diameter_m", "fuselage_height_m", "fuselage_wetted_area_m2",
-                     "fuselage_volume_m3", "fuselage_base_area_m2", "wing_area_m2", "wing_span_m",
-                     "wing_aspect_ratio")
-_UPPER_STAGE_KEYS = ("payload_mass_kg", "length_m", "diameter_m")
-VEHICLE_KEYS = (tuple(f"{st}.{k}" for st in STAGES for k in _STAGE_KEYS)
-                + tuple(f"first_stage.mass_breakdown_kg.{row}" for row in FIRST_STAGE_ROWS)
-                + tuple(f"upper_stage.mass_breakdown_kg.{row}" for row in UPPER_STAGE_ROWS)
-                + tuple(f"first_stage.{k}" for k in _FIRST_STAGE_KEYS)
-                + tuple(f"upper_stage.{k}" for k in _UPPER_STAGE_KEYS))
+# the vehicle keys of the summary (docs/summary_json.md), each read from the model variable its
+# registry entry names (tsto_mdo.registry)
+VEHICLE_KEYS = registry.summary_keys("vehicle")
 
 
 def vehicle_summary(prob: om.Problem, config: CaseConfig, path: str = "") -> dict:

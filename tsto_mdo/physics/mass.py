@@ -24,6 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..constants import FT_TO_M, LB_TO_KG, PSF_TO_PA
+from ..registry import FIRST_STAGE_ROWS, UPPER_STAGE_ROWS  # Table 2.1 rows, the summary keys
 from .checks import require_positive
 
 # Gas constant [J/(kg K)] and ratio of specific heats of the pressurant gases (Eq. 2.22)
@@ -31,14 +32,6 @@ PRESSURANT_GASES = {
     "helium": (2077.1, 5.0 / 3.0),
     "nitrogen": (296.8, 1.4),
 }
-
-FIRST_STAGE_ROWS = ("rocket_engine", "thrust_structure", "fuel_tank", "oxidizer_tank",
-                    "tank_thermal_protection", "intertank_structure", "pressurant_tanks", "valves",
-                    "avionics", "electrical_power_system", "payload_bay", "fuselage", "wing",
-                    "vertical_tail", "landing_gear")
-UPPER_STAGE_ROWS = ("rocket_engine", "thrust_structure", "fuel_tank", "oxidizer_tank",
-                    "tank_thermal_protection", "intertank_structure", "pressurant_tanks", "valves",
-                    "avionics", "electrical_power_system", "payload_adapter")
 
 # Eq. 2.20 coefficients [kg/m2] of the insulated (cryogenic) propellants; others have none
 INSULATION_COEFFICIENTS = {"LOX": 0.9765, "LH2": 1.2695}

@@ -8,8 +8,10 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from .. import names
-from ..groups.mission import LIMITS
+from .. import names, registry
+from ..groups.mission import DISCIPLINES
+from ..registry import (COAST_FLOOR_MARGIN, DOWNRANGE_AT_LANDING, LIMITS, MAX_LOAD_FACTOR, PROPELLANT_REMAINING,
+                        REENTRY_FLOOR_MARGIN, REQUIREMENTS)
 from ..groups.vehicle import VEHICLE_KEYS, vehicle_summary
 from .summary import format_stage_columns, format_table, vehicle_report
 
@@ -39,32 +41,37 @@ def load_limit_row(ret: dict, n_cap: float) -> dict:
             "margin": n_cap - v, "passed": v <= n_cap * (1.0 + LOAD_LIMIT_RTOL)}
 
 
+def _row(req: registry.Requirement, value: float, passed: bool | None = None) -> dict:
+    """The constraint row of a mission requirement (tsto_mdo.registry.REQUIREMENTS)."""
+    bound = req.upper if req.upper is not None else req.lower
+    margin = bound - value if req.upper is not None else value - bound
+    return {"name": req.row_name, "value": value, "limit": bound, "margin": margin,
+            "passed": bool(margin >= 0.0) if passed is None else passed}
+
+
 def constraint_table(summary: dict, config) -> list[dict]:
     """Constraint margins with pass/fail: back on the runway, orbit reached, the re-entry floor
     and the load cap of a load-limited return, every ``[limits]`` entry that is set."""
     rows = []
     ret, us = summary.get("return", {}), summary.get("upper_stage", {})
-    if "downrange_at_landing_km" in ret:
-        v = ret["downrange_at_landing_km"]
-        rows.append({"name": "downrange at landing [km] <= 0", "value": v, "limit": 0.0,
-                     "margin": -v, "passed": v <= 0.0})
-    if "propellant_remaining_kg" in us:
-        v = us["propellant_remaining_kg"]
-        rows.append({"name": "upper-stage propellant remaining [kg] >= 0", "value": v, "limit": 0.0,
-                     "margin": v, "passed": bool(v >= 0.0 and us.get("orbit", {}).get("reached", False))})
-    if "coast_floor_margin_km" in us:
-        v = us["coast_floor_margin_km"]  # < 0: the coast fell below the floor (orbit not reached)
-        rows.append({"name": "upper-stage coast-floor margin [km] >= 0", "value": v, "limit": 0.0,
-                     "margin": v, "passed": v >= -1e-6})
-    if "reentry_floor_margin_km" in ret and reentry_floor_binds(config, ret["reentry_floor_margin_km"]):
-        v = ret["reentry_floor_margin_km"]
-        rows.append({"name": "re-entry floor margin [km] >= 0", "value": v, "limit": 0.0,
-                     "margin": v, "passed": v >= 0.0})
+    leaf = lambda key: key.split(".", 1)[1]  # noqa: E731  (the key within its section object)
+    if leaf(DOWNRANGE_AT_LANDING) in ret:
+        rows.append(_row(REQUIREMENTS[DOWNRANGE_AT_LANDING], ret[leaf(DOWNRANGE_AT_LANDING)]))
+    if leaf(PROPELLANT_REMAINING) in us:
+        v = us[leaf(PROPELLANT_REMAINING)]
+        rows.append(_row(REQUIREMENTS[PROPELLANT_REMAINING], v,
+                         bool(v >= 0.0 and us.get("orbit", {}).get("reached", False))))
+    if leaf(COAST_FLOOR_MARGIN) in us:  # < 0: the coast fell below the floor (orbit not reached)
+        v = us[leaf(COAST_FLOOR_MARGIN)]
+        rows.append(_row(REQUIREMENTS[COAST_FLOOR_MARGIN], v, v >= -1e-6))
+    margin = ret.get(leaf(REENTRY_FLOOR_MARGIN))
+    if margin is not None and reentry_floor_binds(config, margin):
+        rows.append(_row(REQUIREMENTS[REENTRY_FLOOR_MARGIN], margin))
     n_cap = config.trajectory.reentry.max_load_factor
-    if n_cap > 0 and "max_load_factor" in ret:
+    if n_cap > 0 and leaf(MAX_LOAD_FACTOR) in ret:
         rows.append(load_limit_row(ret, n_cap))
     for key, attr in LIMITS:
-        limit, name = getattr(config.limits, attr), key.split(".", 1)[1]
+        limit, name = getattr(config.limits, attr), leaf(key)
         if limit > 0 and name in ret:  # limited outputs are keys of the return object
             v = ret[name]
             rows.append({"name": f"{name} <= {limit:g}", "value": v, "limit": limit,
@@ -72,39 +79,22 @@ def constraint_table(summary: dict, config) -> list[dict]:
     return rows
 
 
-# Summary keys (docs/summary_json.md) of the flight, each read from the output its key names (tsto_mdo.names)
-STAGING_KEYS = tuple(f"staging.{k}" for k in ("time_s", "altitude_km", "velocity_m_s", "flight_path_angle_deg",
-                                               "downrange_km"))
-FIRST_STAGE_BUDGET = tuple(f"first_stage.delta_v_m_s.{k}" for k in (
-    "flight_velocity", "gravity_loss", "aerodynamic_loss", "pressure_loss", "steering_loss", "total", "other_loss"))
-RETURN_KEYS = tuple(f"return.{k}" for k in (
-    "reentry_downrange_km", "peak_heat_flux_kW_m2", "altitude_after_reentry_km", "max_dynamic_pressure_kPa",
-    "max_load_factor", "min_reentry_altitude_km", "reentry_floor_margin_km", "glide_start_downrange_km",
-    "effective_gliding_range_km", "downrange_at_landing_km", "returns_to_runway", "landing_ground_run_m",
-    "takeoff_ground_run_m"))
-AERO_KEYS = tuple(f"aero.{k}" for k in (
-    "max_lift_to_drag_subsonic", "max_lift_to_drag_subsonic_mach", "max_lift_to_drag_mach_0_3",
-    "alpha_max_lift_to_drag_mach_0_3_deg", "reference_area_m2"))
-UPPER_STAGE_KEYS = tuple(f"upper_stage.{k}" for k in (
-    "delta_v_m_s.flight_velocity", "delta_v_m_s.gravity_loss", "delta_v_m_s.steering_loss", "delta_v_m_s.total",
-    "orbit.apogee_altitude_km", "orbit.perigee_altitude_km", "orbit.inclination_deg", "orbit.reached",
-    "propellant_remaining_kg", "ideal_delta_v_m_s", "burn_durations_s.burn_1", "burn_durations_s.coast",
-    "burn_durations_s.burn_2", "yaw_loss_estimate_m_s", "launch_azimuth_deg.inertial",
-    "launch_azimuth_deg.relative", "coast_floor_margin_km", "min_altitude_km", "cutoff_flight_path_angle_deg"))
-STEERING_LAW_KEYS = ("upper_stage.steering_law.pitch_at_staging_deg",
-                     "upper_stage.steering_law.pitch_300_s_after_staging_deg")
-FLIGHT_KEYS = AERO_KEYS + STAGING_KEYS + FIRST_STAGE_BUDGET + RETURN_KEYS + UPPER_STAGE_KEYS + STEERING_LAW_KEYS
+# Summary keys (docs/summary_json.md) of the flight, from the registry (tsto_mdo.registry), each read
+# from the output its entry names; the steering law's only with guidance "optimal"
+AERO_KEYS = registry.summary_keys("aero")
+FIRST_STAGE_FLIGHT_KEYS = registry.summary_keys("first_stage_trajectory")
+UPPER_STAGE_KEYS = registry.summary_keys("upper_stage_trajectory")
+STEERING_LAW_KEYS = tuple(q.key for q in registry.STEERING_LAW)
+FLIGHT_KEYS = AERO_KEYS + FIRST_STAGE_FLIGHT_KEYS + UPPER_STAGE_KEYS + STEERING_LAW_KEYS
 
 
 # The summary keys each discipline computes, in the model's execution order
 # (tsto_mdo.groups.mission.DISCIPLINES): a DOE drops those of a failed discipline and of the
 # ones after it, which hold a previous case's values
-KEYS_BY_DISCIPLINE = {"vehicle": VEHICLE_KEYS, "aero": AERO_KEYS,
-                      "first_stage_trajectory": STAGING_KEYS + FIRST_STAGE_BUDGET + RETURN_KEYS,
-                      "upper_stage_trajectory": UPPER_STAGE_KEYS}
+KEYS_BY_DISCIPLINE = {d: registry.summary_keys(d) for d in DISCIPLINES}
 
 
-FLAGS = ("return.returns_to_runway", "upper_stage.orbit.reached")  # 0/1 outputs, booleans in the summary
+FLAGS = tuple(q.key for q in registry.SUMMARY if q.flag)  # 0/1 outputs, booleans in the summary
 
 
 def _read_computed(prob, keys, discipline: str) -> dict:
@@ -126,7 +116,7 @@ def mission_summary(prob, config, *, error: str | None = None, wall_time: float 
         error = error or str(exc)
 
     flat = _read_computed(prob, AERO_KEYS, "aero")
-    flat.update(_read_computed(prob, STAGING_KEYS + FIRST_STAGE_BUDGET + RETURN_KEYS, "first_stage_trajectory"))
+    flat.update(_read_computed(prob, FIRST_STAGE_FLIGHT_KEYS, "first_stage_trajectory"))
     us_keys = UPPER_STAGE_KEYS + (STEERING_LAW_KEYS if config.upper_stage.guidance == "optimal" else ())
     flat.update(_read_computed(prob, us_keys, "upper_stage_trajectory"))
     for section, values in names.nest(flat).items():
@@ -158,9 +148,9 @@ def _shown_path(case_file: str) -> str:
 def _failed_requirement(row: dict) -> str:
     """A failed constraint row of :func:`constraint_table` in a few words with its value."""
     name = row["name"]
-    if name.startswith("upper-stage propellant remaining") and row["value"] >= 0.0:
+    if name == REQUIREMENTS[PROPELLANT_REMAINING].row_name and row["value"] >= 0.0:
         return "orbit not reached"  # propellant left, but the coast fell below the floor
-    if name.startswith("upper-stage coast-floor margin"):
+    if name == REQUIREMENTS[COAST_FLOOR_MARGIN].row_name:
         return f"orbit not reached (coast-floor margin {row['value']:+.1f} km)"
     label, _, unit = name.partition(" [")
     unit = unit.split("]", 1)[0]

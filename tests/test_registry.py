@@ -1,0 +1,108 @@
+"""The registry of quantities (tsto_mdo/registry.py): every entry's units agree with its key's
+unit suffix (docs/case_file.md, docs/summary_json.md: "a key's unit is in its name"), case
+defaults are the case dataclasses' own, and the summary's keys, its contract, the mission
+constraints and the DOE columns all come from it."""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import openmdao.api as om
+import pytest
+
+from tsto_mdo import names, registry
+from tsto_mdo.case import CaseConfig, load_case
+
+ROOT = Path(__file__).resolve().parents[1]
+# the longest suffix first: "_per_s" before "_s", "_kg_s" before "_s"
+_BY_LENGTH = sorted(registry.SUFFIXES.items(), key=lambda kv: -len(kv[1]))
+
+
+def _suffix_units(key: str) -> str | None:
+    """The units a key's spelling says: the last path segment with a unit suffix."""
+    for part in reversed(re.sub(r"\[i\]", "", key).split(".")):
+        for units, suffix in _BY_LENGTH:
+            if part.endswith(suffix) and len(part) > len(suffix):
+                return units
+    return None
+
+
+@pytest.mark.parametrize("key", sorted(registry.ENTRIES))
+def test_units_agree_with_the_key_suffix(key):
+    q = registry.ENTRIES[key]
+    assert q.units == _suffix_units(key), f"{key}: registry {q.units!r}, suffix says {_suffix_units(key)!r}"
+
+
+def test_the_odd_suffixes_have_their_real_units():
+    # the suffix parser read these as "s" and as dimensionless
+    assert names.units("trajectory.reentry.heat_flux_gain_per_s") == "1/s"
+    assert names.units("first_stage.tanks.pressurant_temperature_K") == "K"
+    assert names.variable("first_stage.tanks.pressurant_temperature_K") == "first_stage:tanks:pressurant_temperature"
+    # the units parse in OpenMDAO (a unit it does not know would fail add_input)
+    for units in registry.SUFFIXES:
+        om.convert_units(1.0, units, units)
+
+
+def test_every_case_key_is_an_entry_with_the_dataclass_default():
+    # a case with only its required keys holds every default (tsto_mdo/case.py)
+    config = load_case({"case": {"name": "defaults"}, "first_stage": {"wing": {"panels": [
+        {"root_chord_m": 5.0, "tip_chord_m": 1.5, "span_m": 10.0, "le_sweep_deg": 45.0}]}}})
+    case_keys = set(names.schema_keys(CaseConfig))
+    assert case_keys == {q.key for q in registry.CASE}
+    checked = 0
+    for key, value, _meta, _hint in names.case_leaves(config):
+        if value == () and not registry.known(key):
+            continue  # an empty list of tables (no surfaces): no item keys to check
+        q = registry.lookup(key)
+        if q.default is not registry.REQUIRED and "[" not in key:
+            assert q.default == value, key
+            checked += 1
+    assert checked > 150
+
+
+def test_variables_follow_the_naming_rule_with_the_entry_units():
+    assert names.variable("first_stage.wing.panels[1].span_m") == "first_stage:wing:panels:span"
+    assert names.variable("first_stage.delta_v_m_s.gravity_loss") == "first_stage:delta_v:gravity_loss"
+    assert names.units("first_stage.delta_v_m_s.gravity_loss") == "m/s"
+    # summary keys that echo a case input name that input's variable
+    assert names.variable("upper_stage.payload_mass_kg") == names.variable("mission.payload_mass_kg")
+    with pytest.raises(KeyError, match="not a case or summary key"):
+        names.variable("return.downrange_at_landing")  # no unit suffix: not a key
+
+
+def test_contract_is_what_the_summary_page_marks_c():
+    """docs/summary_json.md marks the contract keys C; the registry's are the same set."""
+    text = (ROOT / "docs" / "summary_json.md").read_text()
+    marked = set()
+    for section, body in re.findall(r"^## `(\w+)`\n(.*?)(?=^## |\Z)", text, flags=re.M | re.S):
+        for row in re.findall(r"^\| (.+?) \| C \|", body, flags=re.M):
+            marked.update(f"{section}.{k}" for k in re.findall(r"`(\w+)`", row))
+    contract = {f"{s}.{k}" for s, keys in registry.contract().items() for k in keys}
+    assert marked == contract
+
+
+def test_summary_keys_constraints_and_doe_columns_come_from_the_registry():
+    from tsto_mdo.drivers.doe_records import DEFAULT_OUTPUTS, OUTPUTS
+    from tsto_mdo.drivers.optimize import DEFAULT_CONSTRAINTS
+    from tsto_mdo.groups.vehicle import VEHICLE_KEYS
+    from tsto_mdo.reporting.mission_summary import FLIGHT_KEYS
+    summary = {q.key for q in registry.SUMMARY}
+    assert set(VEHICLE_KEYS + FLIGHT_KEYS) == summary
+    assert set(OUTPUTS) == set(registry.summary_keys()) and set(DEFAULT_OUTPUTS) <= set(OUTPUTS)
+    for name, lower, upper, ref in DEFAULT_CONSTRAINTS:
+        r = registry.REQUIREMENTS[name]
+        assert (lower, upper, ref) == (r.lower, r.upper, r.ref) and name in summary
+    assert {key for key, _attr in registry.LIMITS} <= summary
+
+
+def test_constraint_rows_are_named_by_their_requirement():
+    from tsto_mdo.reporting.mission_summary import constraint_table
+    config = load_case(ROOT / "cases" / "baseline.toml")
+    summary = {"return": {"downrange_at_landing_km": 12.5},
+               "upper_stage": {"propellant_remaining_kg": -3.0, "orbit": {"reached": False}}}
+    rows = {r["name"]: r for r in constraint_table(summary, config)}
+    land = rows[registry.REQUIREMENTS[registry.DOWNRANGE_AT_LANDING].row_name]
+    assert land["name"] == "downrange at landing [km] <= 0"  # the row name docs/summary_json.md shows
+    assert (land["margin"], land["passed"]) == (-12.5, False)
+    prop = rows["upper-stage propellant remaining [kg] >= 0"]
+    assert (prop["margin"], prop["passed"]) == (-3.0, False)
