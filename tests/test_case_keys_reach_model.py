@@ -30,7 +30,7 @@ NOT_MODEL_INPUTS = {
     # the vortex-lattice back end choice: OpenVSP is optional; its own tests compare it with AVL
     "aero.backend": "back-end choice, tests/test_aero_subsonic.py and the VSPAERO tests",
     # whether `tsto run` writes cases.sql: an output switch, not a model input
-    "model.record": "output switch (tests/test_mission.py checks the recorder)",
+    "solver.record": "output switch (tests/test_mission.py checks the recorder)",
     # the lattice's reference span and chord (AVL Bref / Cref, VSPAERO bref / cref) scale only
     # its moment coefficients, which the model does not use: lift and drag are on the
     # reference area (first_stage.reference.area_m2, walked here); VSPAERO's Reynolds number
@@ -59,15 +59,15 @@ CONTEXT = {
     # a self-steering upper stage flies no alpha steps (the baseline's two are refused with it)
     "upper_stage.guidance": {"upper_stage.steering": []},
     # the mission-level solver exists only when the model is closed by one
-    "model.max_iterations": {"model.size_to_orbit": True},
-    "model.rtol": {"model.size_to_orbit": True},
+    "solver.mission_loop.max_iterations": {"solver.size_to_orbit": True},
+    "solver.mission_loop.rtol": {"solver.size_to_orbit": True},
 }
 # Perturbations the generic rule (x 1.1, or the other choice) would not make meaningful
 PERTURB = {
-    "model.rtol": 1e-2,  # a loose tolerance stops the balance's Newton earlier
-    "model.max_iterations": 1,
-    "solver.rtol": 1e-3,  # the mass loop stops earlier
-    "solver.max_iterations": 2,
+    "solver.mission_loop.rtol": 1e-2,  # a loose tolerance stops the balance's Newton earlier
+    "solver.mission_loop.max_iterations": 1,
+    "solver.mass_loop.rtol": 1e-3,  # the mass loop stops earlier
+    "solver.mass_loop.max_iterations": 2,
     "trajectory.rtol": 1e-5,
     "first_stage.tanks.fuel_density_kg_m3": 780.0,  # 0 = built-in table (RP-1 810 kg/m3)
     "first_stage.tanks.oxidizer_density_kg_m3": 1400.0,

@@ -28,7 +28,7 @@ def _problem(model, maxiter=None):
 
 @pytest.mark.parametrize("solver, printed", [("nlbgs", "NLBGS"), ("newton", "Newton")])
 def test_the_iteration_count_is_the_one_openmdao_prints(solver, printed, capsys):
-    config = with_overrides(load_case(BASELINE), {"solver.type": solver})
+    config = with_overrides(load_case(BASELINE), {"solver.mass_loop.type": solver})
     prob, loop = _problem(Vehicle(config=config))
     loop.nonlinear_solver.options["iprint"] = 1
     capsys.readouterr()
@@ -36,7 +36,7 @@ def test_the_iteration_count_is_the_one_openmdao_prints(solver, printed, capsys)
     said = re.findall(rf"{printed} Converged in (\d+) iterations", capsys.readouterr().out)
     report = mass_loop_convergence(prob)
     assert said and report["iterations"] == int(said[-1])
-    assert report["residual_norm_rel"] < 1e-10  # solver.rtol of the baseline (docs/case_file.md)
+    assert report["residual_norm_rel"] < 1e-10  # solver.mass_loop.rtol of the baseline (docs/case_file.md)
 
 
 def test_the_residual_is_the_loops_own_after_a_stopped_solve():

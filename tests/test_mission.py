@@ -87,7 +87,7 @@ def test_delta_v_identities_in_summary(baseline_run):
 
 
 def test_size_to_orbit_leaves_no_propellant():
-    c = with_overrides(load_case(CASES / "baseline.toml"), {"model.size_to_orbit": True})
+    c = with_overrides(load_case(CASES / "baseline.toml"), {"solver.size_to_orbit": True})
     prob = build_mission_problem(c)
     prob.run_model()
     remaining = prob.get_val("upper_stage:propellant_remaining", units="kg")[0]
@@ -101,7 +101,7 @@ def test_size_to_orbit_leaves_no_propellant():
 
 
 def test_dive_pressure_coupled_to_trajectory():
-    c = with_overrides(load_case(CASES / "baseline.toml"), {"model.couple_dive_pressure": True})
+    c = with_overrides(load_case(CASES / "baseline.toml"), {"solver.couple_dive_pressure": True})
     prob = build_mission_problem(c)
     prob.run_model()
     q_l = prob.get_val("first_stage:structure:dive_dynamic_pressure", units="kPa")[0]

@@ -106,3 +106,32 @@ def test_constraint_rows_are_named_by_their_requirement():
     assert (land["margin"], land["passed"]) == (-12.5, False)
     prop = rows["upper-stage propellant remaining [kg] >= 0"]
     assert (prop["margin"], prop["passed"]) == (-3.0, False)
+
+
+@pytest.mark.parametrize("raw, old, new", [
+    ({"model": {"size_to_orbit": True}}, "model.size_to_orbit", "solver.size_to_orbit"),
+    ({"model": {"rtol": 1e-4}}, "model.rtol", "solver.mission_loop.rtol"),
+    ({"model": {}}, "model", "solver"),
+    ({"solver": {"type": "newton"}}, "solver.type", "solver.mass_loop.type"),
+])
+def test_old_solver_keys_are_refused_with_the_new_name(raw, old, new):
+    from tsto_mdo.case import RENAMED_KEYS, CaseError
+    base = {"case": {"name": "old"}, "first_stage": {"wing": {"panels": [
+        {"root_chord_m": 5.0, "tip_chord_m": 1.5, "span_m": 10.0, "le_sweep_deg": 45.0}]}}}
+    with pytest.raises(CaseError, match=re.escape(f"key '{old}' was renamed: it is now '{new}'")):
+        load_case({**base, **raw})
+    assert RENAMED_KEYS[old] == new
+    # every new name is a key (or table) of the format
+    from tsto_mdo.case import key_paths
+    assert set(RENAMED_KEYS.values()) <= set(key_paths())
+
+
+def test_the_one_solver_section_reaches_the_solvers():
+    from tsto_mdo.case import with_overrides
+    from tsto_mdo.groups.vehicle import Vehicle
+    config = with_overrides(load_case(ROOT / "cases" / "baseline.toml"),
+                            {"solver.mass_loop.type": "newton", "solver.mass_loop.max_iterations": 7})
+    prob = om.Problem(model=Vehicle(config=config), reports=False)
+    prob.setup(check=False)
+    solver = prob.model.mass_loop.nonlinear_solver
+    assert isinstance(solver, om.NewtonSolver) and solver.options["maxiter"] == 7

@@ -52,7 +52,7 @@ def test_mass_loop_converged_and_consistent(baseline):
     config, prob, s = baseline
     loop = s["mass_loop"]
     assert loop["solver"] == "NonlinearBlockGS"
-    assert 2 <= loop["iterations"] < config.solver.max_iterations
+    assert 2 <= loop["iterations"] < config.solver.mass_loop.max_iterations
     assert loop["residual_norm_rel"] < 1e-10
     fs, us = s["first_stage"], s["upper_stage"]
     parts = fs["dry_mass_kg"] + fs["propellant_mass_kg"] + us["total_mass_kg"]
@@ -62,7 +62,7 @@ def test_mass_loop_converged_and_consistent(baseline):
 
 def test_newton_solver_gives_the_same_vehicle(baseline):
     config, _, s = baseline
-    newton = with_overrides(config, {"solver.type": "newton"})
+    newton = with_overrides(config, {"solver.mass_loop.type": "newton"})
     prob, s2 = _run(newton)
     loop = mass_loop_convergence(prob)
     assert loop["solver"] == "NewtonSolver" and loop["iterations"] <= 6 and loop["residual_norm_rel"] < 1e-10
@@ -124,7 +124,7 @@ def test_parallel_layout_section_5_2(baseline, parallel):
 
 def test_total_derivatives_through_the_mass_loop():
     from openmdao.utils.assert_utils import assert_check_totals
-    config = with_overrides(load_case(CASES / "baseline.toml"), {"solver.type": "newton"})
+    config = with_overrides(load_case(CASES / "baseline.toml"), {"solver.mass_loop.type": "newton"})
     prob = build_vehicle_problem(config)
     prob.model.add_design_var("first_stage:propellant_mass")
     prob.model.add_design_var("first_stage:structure:dive_dynamic_pressure")

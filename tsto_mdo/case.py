@@ -574,11 +574,19 @@ class Uncertainty:
 
 
 @section
-class Solver:
-    """Nonlinear solver of the mass loop."""
+class MassLoop:
+    """Nonlinear solver of the mass loop (take-off mass <-> dry mass, tsto_mdo.groups.vehicle)."""
     type: Literal["nlbgs", "newton"] = spec("nlbgs")
     max_iterations: int = spec(50, lo=1, hi=1000)
     rtol: float = spec(1e-10, lo=1e-16, hi=1e-2)
+
+
+@section
+class MissionLoop:
+    """Nonlinear solver of the mission, present when size_to_orbit (Newton) or
+    couple_dive_pressure (NonlinearBlockGS) closes a loop round the disciplines."""
+    max_iterations: int = spec(30, lo=1, hi=500)
+    rtol: float = spec(1e-6, lo=1e-12, hi=1e-2)
 
 
 @section
@@ -591,15 +599,15 @@ class Limits:
 
 
 @section
-class Model:
-    """How the mission model is closed."""
+class Solver:
+    """How the mission model is closed and solved (the one solver section)."""
     # BalanceComp drives the upper-stage propellant so the orbit is reached with 0 kg left
     size_to_orbit: bool = spec(False)
     # couple the structural dive pressure q_L (Eq. 2.30) to the trajectory's max q
     couple_dive_pressure: bool = spec(False)
-    max_iterations: int = spec(30, lo=1, hi=500)
-    rtol: float = spec(1e-6, lo=1e-12, hi=1e-2)
-    record: bool = spec(True)  # SQLite recording of `tsto run`
+    record: bool = spec(True)  # SQLite recording of `tsto run`'s model evaluations
+    mass_loop: MassLoop = spec(MassLoop)
+    mission_loop: MissionLoop = spec(MissionLoop)
 
 
 @section
@@ -702,7 +710,6 @@ class CaseConfig:
     uncertainty: Uncertainty = spec(Uncertainty)
     solver: Solver = spec(Solver)
     limits: Limits = spec(Limits)
-    model: Model = spec(Model)
     optimize: Optimize = spec(Optimize)
     doe: Doe = spec(Doe)
     source: str = field(default="", metadata={"internal": True})
@@ -870,6 +877,14 @@ def misplaced_part(parts, length: float, packaged: bool = False) -> str | None:
 # name per quantity: a removed duplicate is refused with a pointer, never silently ignored.
 _LOGISTIC = ("the thesis's logistic arrow-wing/Newtonian bridge (Eq. 2.63-2.66) is no longer part of "
              "the aero model: shock-expansion and modified Newtonian theory replace it (tsto_mdo.aero.lift)")
+# Keys renamed: old key path -> the new one (a case giving the old key is refused, naming the new)
+RENAMED_KEYS = {
+    **{f"solver.{k}": f"solver.mass_loop.{k}" for k in ("type", "max_iterations", "rtol")},
+    **{f"model.{k}": f"solver.{k}" for k in ("size_to_orbit", "couple_dive_pressure", "record")},
+    **{f"model.{k}": f"solver.mission_loop.{k}" for k in ("max_iterations", "rtol")},
+    "model": "solver",  # the [model] table is now part of [solver]
+}
+
 REMOVED_KEYS = {
     **{f"aero.{k}": _LOGISTIC for k in ("bridge_k_newton", "bridge_k_arrow", "bridge_mach_mid_newton",
                                          "bridge_mach_mid_arrow")},
@@ -1068,6 +1083,16 @@ def _convert(path: str, value: Any, typ: Any, meta: dict) -> Any:
     raise TypeError(f"unsupported case field type {typ!r} at {path}")  # programming error
 
 
+def _refuse_renamed(path: str, value: Any) -> None:
+    """A CaseError naming the new key if ``path`` (or, for a renamed table, its first key) was renamed."""
+    if isinstance(value, dict) and value and path in RENAMED_KEYS:
+        first = f"{path}.{next(iter(value))}"
+        if first in RENAMED_KEYS:
+            path = first
+    if path in RENAMED_KEYS:
+        raise CaseError(f"key '{path}' was renamed: it is now '{RENAMED_KEYS[path]}'")
+
+
 def _build(cls: type, raw: dict, prefix: str = "") -> Any:
     hints = type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls) if not f.metadata.get("internal")}
@@ -1076,6 +1101,7 @@ def _build(cls: type, raw: dict, prefix: str = "") -> Any:
             path = f"{prefix}.{key}" if prefix else key
             if path in REMOVED_KEYS:
                 raise CaseError(f"key '{path}' was removed: {REMOVED_KEYS[path]}")
+            _refuse_renamed(path, raw[key])
             near = nearest_key(path)
             hint = f"; did you mean '{near}'?" if near else f"; valid keys: {', '.join(fields)}"
             raise CaseError(f"unknown key '{path}'{hint}")

@@ -100,7 +100,7 @@ def run_case(path_or_config, out_dir: str | Path | None = None, *, plots: bool =
     out = Path(out_dir) if out_dir is not None else None
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
-    record = out / "cases.sql" if (out is not None and config.model.record) else None
+    record = out / "cases.sql" if (out is not None and config.solver.record) else None
     t0 = time.perf_counter()
     prob = build_mission_problem(config, recorder_path=record, comm=comm)
     error = None

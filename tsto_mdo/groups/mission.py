@@ -103,7 +103,7 @@ class Mission(om.Group):
     def setup(self):
         c = self.options["config"]
         require_aero_backend(c)
-        coupled_q = c.model.couple_dive_pressure
+        coupled_q = c.solver.couple_dive_pressure
 
         veh = self.add_subsystem("vehicle", VehicleDiscipline(config=c), promotes=["*"])
         flight = self.add_subsystem("first_stage_flight", om.Group(), promotes=["*"])
@@ -128,7 +128,7 @@ class Mission(om.Group):
                                  partials_of=self.options["upper_stage_partials_of"]),
             promotes=["*"])
 
-        if c.model.size_to_orbit:
+        if c.solver.size_to_orbit:
             bal = self.add_subsystem("size_to_orbit", om.BalanceComp(), promotes=["*"])
             bal.add_balance("upper_stage:propellant_mass", units="kg", lhs_name="upper_stage:propellant_remaining",
                             rhs_val=0.0, val=c.upper_stage.propellant_mass_kg, lower=1.0,
@@ -138,17 +138,17 @@ class Mission(om.Group):
         for comp in (veh, aero, fs, us):
             comp.log = self.discipline_log
 
-        if coupled_q or c.model.size_to_orbit:
-            if c.model.size_to_orbit:
-                newton = om.NewtonSolver(solve_subsystems=True, maxiter=c.model.max_iterations,
-                                         rtol=c.model.rtol, atol=1e-3, iprint=2,  # progress: one line per iteration
+        if coupled_q or c.solver.size_to_orbit:
+            if c.solver.size_to_orbit:
+                newton = om.NewtonSolver(solve_subsystems=True, maxiter=c.solver.mission_loop.max_iterations,
+                                         rtol=c.solver.mission_loop.rtol, atol=1e-3, iprint=2,  # progress: one line per iteration
                                          err_on_non_converge=True)
                 newton.linesearch = om.BoundsEnforceLS()
                 self.nonlinear_solver = newton
                 self.linear_solver = om.DirectSolver()
             else:
-                self.nonlinear_solver = om.NonlinearBlockGS(maxiter=c.model.max_iterations,
-                                                            rtol=c.model.rtol, iprint=0,
+                self.nonlinear_solver = om.NonlinearBlockGS(maxiter=c.solver.mission_loop.max_iterations,
+                                                            rtol=c.solver.mission_loop.rtol, iprint=0,
                                                             err_on_non_converge=True)
 
     def ran(self, discipline: str) -> bool:
@@ -158,8 +158,8 @@ class Mission(om.Group):
     def configure(self):
         c = self.options["config"]
         # every case input's default from the case, except those a model output sets here
-        skip = (("upper_stage:propellant_mass",) if c.model.size_to_orbit else ()) + (
-            ("first_stage:structure:dive_dynamic_pressure",) if c.model.couple_dive_pressure else ())
+        skip = (("upper_stage:propellant_mass",) if c.solver.size_to_orbit else ()) + (
+            ("first_stage:structure:dive_dynamic_pressure",) if c.solver.couple_dive_pressure else ())
         set_case_input_defaults(self, c, skip=skip)
 
 

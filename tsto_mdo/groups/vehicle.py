@@ -3,7 +3,7 @@
 The first-stage airframe relations (Eq. 2.29-2.32) depend on the take-off mass, which
 contains the dry mass they produce (Fig. 2.6). The ``mass_loop`` subgroup holds
 ``FirstStageMass`` and ``TakeoffMass`` and closes this cycle with the nonlinear
-solver the case names (``[solver]``: NonlinearBlockGS or Newton), not a Python loop.
+solver the case names (``[solver.mass_loop]``: NonlinearBlockGS or Newton), not a Python loop.
 
 Variable names follow tsto_mdo.names: an input the case sets is named by its case key
 (``first_stage.wing.panels[i].span_m`` -> ``first_stage:wing:panels:span``), its default
@@ -57,8 +57,8 @@ class Vehicle(om.Group):
         guess = 1.2 * c.first_stage.propellant_mass_kg + 1.1 * c.upper_stage.propellant_mass_kg \
             + c.mission.payload_mass_kg
         loop.add_subsystem("takeoff_mass", TakeoffMass(initial_guess=guess), promotes=["*"])
-        s = c.solver
-        # solver.rtol is relative to the take-off mass, not to the first residual: every solve
+        s = c.solver.mass_loop
+        # solver.mass_loop.rtol is relative to the take-off mass, not to the first residual: every solve
         # starts from the same guess (MassLoop), so a tolerance relative to its distance from
         # the solution would stop at ~1e-8 of W_TO instead of the case's 1e-10 (the solvers see
         # residuals scaled by the outputs' ref, 1e4 kg for the take-off mass)
@@ -158,7 +158,7 @@ def mass_loop_divergence(prob: om.Problem, path: str = "", iterations: int = 3) 
     w = [s["first_stage:total_mass"] for s in snaps]
     steps = np.diff(w)
     if not np.all(np.isfinite(w)) or abs(steps[-1]) <= 1e-9 * abs(w[-1]):
-        return "the mass loop converges slowly from here: raise [solver] max_iterations"
+        return "the mass loop converges slowly from here: raise solver.mass_loop.max_iterations"
     growth = {r: snaps[-1][r] - snaps[0][r] for r in rows}
     top = max(growth, key=lambda r: abs(growth[r]))
     share = growth[top] / sum(growth.values()) if sum(growth.values()) else 1.0

@@ -123,7 +123,7 @@ def mission_summary(prob, config, *, error: str | None = None, wall_time: float 
         summary.setdefault(section, {}).update(values)
     if "orbit" in summary.get("upper_stage", {}):
         summary["upper_stage"]["guidance"] = config.upper_stage.guidance
-        if config.model.size_to_orbit:
+        if config.solver.size_to_orbit:
             summary["upper_stage"]["sized_to_orbit"] = True
     summary["constraints"] = constraint_table(summary, config)
     summary["feasible"] = bool(summary["constraints"]) and all(r["passed"] for r in summary["constraints"])
