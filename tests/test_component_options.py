@@ -164,7 +164,7 @@ def test_rudder_ratio_input_scales_the_tail_mass():
     config = load_case(CASES / "baseline.toml")
     prob = case_problem(config, FirstStageMass(**FirstStageMass.case_options(config)))
     prob.setup()
-    for name, value in (("first_stage:total_mass", 43000.0), ("first_stage:vertical_tail_area", 3.85),
+    for name, value in (("vehicle:takeoff_mass", 43000.0), ("first_stage:vertical_tail_area", 3.85),
                         ("first_stage:vertical_tail_aspect_ratio", 1.26), ("first_stage:vertical_tail_taper_ratio", 0.4),
                         ("first_stage:vertical_tail_arm", 1.35)):
         prob.set_val(name, value)

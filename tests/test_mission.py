@@ -60,7 +60,7 @@ def test_outputs_written(baseline_run):
         assert (out / name).stat().st_size > 10_000, name
     cr = om.CaseReader(str(out / "cases.sql"))
     case = cr.get_case(cr.list_cases("problem", out_stream=None)[-1])
-    assert case.get_val("first_stage:total_mass", units="kg")[0] == pytest.approx(
+    assert case.get_val("vehicle:takeoff_mass", units="kg")[0] == pytest.approx(
         json.loads((out / "summary.json").read_text())["first_stage"]["total_mass_kg"], rel=1e-12)
 
 

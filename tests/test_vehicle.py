@@ -129,7 +129,7 @@ def test_total_derivatives_through_the_mass_loop():
     prob.model.add_design_var("first_stage:propellant_mass")
     prob.model.add_design_var("first_stage:structure:dive_dynamic_pressure")
     prob.model.add_design_var("first_stage:wing:panels:span")
-    prob.model.add_objective("first_stage:total_mass")
+    prob.model.add_objective("vehicle:takeoff_mass")
     prob.model.add_constraint("upper_stage:propellant_mass_fraction", upper=1.0)
     prob.setup(check=False, force_alloc_complex=True)
     prob.run_model()

@@ -183,7 +183,7 @@ def _stage_rows(st: str) -> list[tuple]:
     first = st == "first_stage"
     return [
         (f"{st}.total_mass_kg", "kg", True, "take-off mass, upper stage and payload included" if first
-         else "dry + propellant + payload"),
+         else "dry + propellant + payload", "", "vehicle:takeoff_mass" if first else None),
         (f"{st}.dry_mass_kg", "kg", True, "empty mass (Table 2.1 sum, times the uncertainty factor)", "Table 2.1"),
         (f"{st}.propellant_mass_kg", "kg", True, "propellant loaded"),
         (f"{st}.propellant_mass_fraction", None, True, "propellant / take-off mass" if first

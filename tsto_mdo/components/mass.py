@@ -160,7 +160,7 @@ class FirstStageMass(om.ExplicitComponent):
 
     def setup(self):
         _add_propulsion_inputs(self, "first_stage")
-        self.add_input("first_stage:total_mass", 4e4, units="kg", desc="take-off mass W_TO")
+        self.add_input("vehicle:takeoff_mass", 4e4, units="kg", desc="take-off mass W_TO")
         self.add_input("upper_stage:total_mass", 6e3, units="kg", desc="payload of the first stage")
         self.add_input("first_stage:fuselage_length", 15.0, units="m")
         self.add_input("first_stage:fuselage_height", 2.4, units="m")
@@ -181,7 +181,7 @@ class FirstStageMass(om.ExplicitComponent):
         self.add_output("first_stage:dry_mass", 7000.0, units="kg", ref=1e3)
         rows = _propulsion_dependencies(self, "first_stage", "first_stage:fuselage_equivalent_diameter",
                                         "first_stage:fuselage_length")
-        w_to, n_ult = "first_stage:total_mass", "first_stage:structure:ultimate_load_factor"
+        w_to, n_ult = "vehicle:takeoff_mass", "first_stage:structure:ultimate_load_factor"
         rows.update({
             "payload_bay": ["upper_stage:total_mass"],  # Eq. 2.28 with the upper stage as payload
             # Eq. 2.30: q_dive, W_TO, l / h_f
@@ -204,7 +204,7 @@ class FirstStageMass(om.ExplicitComponent):
         v = lambda name: inputs[name][0]  # noqa: E731
         try:
             rows, dry = phys.first_stage_breakdown(
-                takeoff_mass=v("first_stage:total_mass"), upper_stage_mass=v("upper_stage:total_mass"),
+                takeoff_mass=v("vehicle:takeoff_mass"), upper_stage_mass=v("upper_stage:total_mass"),
                 wing={k: v(f"first_stage:wing_{k}") for k in ("area", "aspect_ratio", "taper_ratio", "le_sweep",
                                                    "thickness_to_chord")},
                 vertical_tail={"area": v("first_stage:vertical_tail_area"), "aspect_ratio": v("first_stage:vertical_tail_aspect_ratio"),
@@ -224,7 +224,7 @@ class FirstStageMass(om.ExplicitComponent):
             raise om.AnalysisError(f"first-stage mass: {exc}") from None
         if not np.isfinite(np.real(dry)):
             raise om.AnalysisError(f"first-stage mass: dry mass not finite for take-off mass "
-                                   f"{np.real(v('first_stage:total_mass')):.1f} kg")
+                                   f"{np.real(v('vehicle:takeoff_mass')):.1f} kg")
         for row, value in rows.items():
             outputs[f"first_stage:mass_breakdown:{row}"] = value
         outputs["first_stage:dry_mass"] = dry
@@ -240,14 +240,14 @@ class TakeoffMass(om.ExplicitComponent):
         self.add_input("first_stage:dry_mass", 7000.0, units="kg")
         add_case_input(self, "first_stage.propellant_mass_kg", 3e4)
         self.add_input("upper_stage:total_mass", 6e3, units="kg")
-        self.add_output("first_stage:total_mass", self.options["initial_guess"], units="kg", ref=1e4)
+        self.add_output("vehicle:takeoff_mass", self.options["initial_guess"], units="kg", ref=1e4)
         self.add_output("first_stage:propellant_mass_fraction", 0.7, desc="propellant / take-off mass")
-        self.declare_partials("first_stage:total_mass", "*", val=1.0)
+        self.declare_partials("vehicle:takeoff_mass", "*", val=1.0)
         self.declare_partials("first_stage:propellant_mass_fraction", "*")
 
     def compute(self, inputs, outputs):
         total = inputs["first_stage:dry_mass"] + inputs["first_stage:propellant_mass"] + inputs["upper_stage:total_mass"]
-        outputs["first_stage:total_mass"] = total
+        outputs["vehicle:takeoff_mass"] = total
         outputs["first_stage:propellant_mass_fraction"] = inputs["first_stage:propellant_mass"] / total
 
     def compute_partials(self, inputs, partials):

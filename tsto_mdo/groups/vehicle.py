@@ -96,7 +96,7 @@ class MassLoop(om.Group):
             return
         # dry mass ~ 20 % of the propellant (Table 4.1: 6998 / 30000 kg)
         # (the inputs by the take-off component's own names: the mass component shares them)
-        outputs["first_stage:total_mass"] = (1.2 * inputs["takeoff_mass.first_stage:propellant_mass"]
+        outputs["vehicle:takeoff_mass"] = (1.2 * inputs["takeoff_mass.first_stage:propellant_mass"]
                                              + inputs["takeoff_mass.upper_stage:total_mass"])
 
 
@@ -122,7 +122,7 @@ def mass_loop_convergence(prob: om.Problem, path: str = "") -> dict:
     loop.run_apply_nonlinear()
     residual = float(loop.get_nonlinear_vectors()[2].get_norm())
     pre = f"{path}." if path else ""
-    w = float(prob.get_val(f"{pre}first_stage:total_mass", units="kg")[0])
+    w = float(prob.get_val(f"{pre}vehicle:takeoff_mass", units="kg")[0])
     parts = sum(float(prob.get_val(f"{pre}{k}", units="kg")[0]) for k in
                 ("first_stage:dry_mass", "first_stage:propellant_mass", "upper_stage:total_mass"))
     return {"solver": type(solver).__name__, "iterations": int(solver._iter_count),
@@ -147,7 +147,7 @@ def mass_loop_divergence(prob: om.Problem, path: str = "", iterations: int = 3) 
     saved = (solver.options["maxiter"], solver.options["err_on_non_converge"])
     solver.options["maxiter"], solver.options["err_on_non_converge"] = 1, False
     loop.restart_from_guess = False  # iterate on from the failed state
-    snaps = [{k: get(k) for k in rows + ["first_stage:total_mass"]}]
+    snaps = [{k: get(k) for k in rows + ["vehicle:takeoff_mass"]}]
     try:
         for _ in range(iterations):
             loop.run_solve_nonlinear()
@@ -155,7 +155,7 @@ def mass_loop_divergence(prob: om.Problem, path: str = "", iterations: int = 3) 
     finally:
         solver.options["maxiter"], solver.options["err_on_non_converge"] = saved
         loop.restart_from_guess = True
-    w = [s["first_stage:total_mass"] for s in snaps]
+    w = [s["vehicle:takeoff_mass"] for s in snaps]
     steps = np.diff(w)
     if not np.all(np.isfinite(w)) or abs(steps[-1]) <= 1e-9 * abs(w[-1]):
         return "the mass loop converges slowly from here: raise solver.mass_loop.max_iterations"
