@@ -38,7 +38,7 @@ def baseline_body(config):
     prob.set_val("first_stage:thrust_vac", 531e3, units="N")  # Table 4.1
     prob.set_val("upper_stage:thrust_vac", 39.8e3, units="N")
     prob.run_model()
-    g = lambda k: float(prob.get_val(f"first_stage:fuselage_{k}")[0])  # noqa: E731
+    g = lambda k: float(prob.get_val(f"first_stage:fuselage:{k}")[0])  # noqa: E731
     return body_shape(g("length"), g("nose_length"), g("section_area"), g("section_perimeter"))
 
 

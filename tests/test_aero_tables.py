@@ -23,7 +23,7 @@ def body_from_config(config):
     for st, t in THRUST_VAC_N.items():
         prob.set_val(f"{st}:thrust_vac", t, units="N")
     prob.run_model()
-    g = lambda k: float(prob.get_val(f"first_stage:fuselage_{k}")[0])  # noqa: E731
+    g = lambda k: float(prob.get_val(f"first_stage:fuselage:{k}")[0])  # noqa: E731
     return body_shape(g("length"), g("nose_length"), g("section_area"), g("section_perimeter"))
 
 
@@ -126,10 +126,10 @@ def test_aerodynamics_component_matches_builder_and_fd_partial(baseline):
     config, body, t = baseline
     prob = case_problem(config, Aerodynamics(**Aerodynamics.case_options(config)), "aero")
     prob.setup()
-    prob.set_val("first_stage:fuselage_length", body.length, units="m")
-    prob.set_val("first_stage:fuselage_nose_length", body.nose_length, units="m")
-    prob.set_val("first_stage:fuselage_section_area", body.base_area, units="m**2")
-    prob.set_val("first_stage:fuselage_section_perimeter", np.pi * body.diameter, units="m")
+    prob.set_val("first_stage:fuselage:length", body.length, units="m")
+    prob.set_val("first_stage:fuselage:nose_length", body.nose_length, units="m")
+    prob.set_val("first_stage:fuselage:section_area", body.base_area, units="m**2")
+    prob.set_val("first_stage:fuselage:section_perimeter", np.pi * body.diameter, units="m")
     prob.run_model()
     assert np.allclose(prob.get_val("aero:CD"), t.cd, rtol=1e-6)
     assert np.allclose(prob.get_val("aero:CL"), t.cl, rtol=1e-6, atol=1e-9)

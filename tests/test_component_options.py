@@ -149,9 +149,9 @@ def test_former_case_reads_are_inputs_that_reach_the_model():
     prob.set_val("first_stage:fuselage:nose_length_to_diameter", 2.0)
     prob.set_val("first_stage:vertical_tail:root_te_to_base", 0.5, units="m")
     prob.run_model()
-    d_eq = float(prob.get_val("first_stage:fuselage_equivalent_diameter", units="m")[0])
+    d_eq = float(prob.get_val("first_stage:fuselage:equivalent_diameter", units="m")[0])
     assert d_eq == pytest.approx(2.4, rel=1e-12)
-    assert prob.get_val("first_stage:fuselage_nose_length", units="m")[0] == pytest.approx(2.0 * d_eq, rel=1e-12)
+    assert prob.get_val("first_stage:fuselage:nose_length", units="m")[0] == pytest.approx(2.0 * d_eq, rel=1e-12)
     assert prob.get_val("first_stage:vertical_tail_arm", units="m")[0] == pytest.approx(arm0 - 0.5, abs=1e-9)
 
 

@@ -134,7 +134,7 @@ def test_baseline_planform_table_4_1(baseline):
     "-28.0 %). Reported miss."))
 def test_baseline_fuselage_length_within_10pct_of_15_6_m(baseline):
     _, prob = baseline
-    assert prob.get_val("first_stage:fuselage_length", units="m")[0] == pytest.approx(15.6, rel=rel_tol("fuselage.length_m"))
+    assert prob.get_val("first_stage:fuselage:length", units="m")[0] == pytest.approx(15.6, rel=rel_tol("fuselage.length_m"))
 
 
 def test_baseline_fuselage_length_is_eq_2_15(baseline):
@@ -142,7 +142,7 @@ def test_baseline_fuselage_length_is_eq_2_15(baseline):
     g = lambda n: prob.get_val(n, units="m")[0]  # noqa: E731
     parts = (g("first_stage:engine_length") + g("first_stage:oxidizer_tank_length")
              + g("first_stage:fuel_tank_length") + g("upper_stage:length") + 1.4 * 2.4)
-    assert g("first_stage:fuselage_length") == pytest.approx(parts, rel=1e-12)
+    assert g("first_stage:fuselage:length") == pytest.approx(parts, rel=1e-12)
     assert g("upper_stage:length") == pytest.approx(
         g("upper_stage:engine_length") + g("upper_stage:oxidizer_tank_length") + g("upper_stage:fuel_tank_length")
         + 0.97, rel=1e-12)
@@ -151,7 +151,7 @@ def test_baseline_fuselage_length_is_eq_2_15(baseline):
 def test_body_shape_for_aero(baseline):
     _, prob = baseline
     shape = vehicle_body_shape(prob)
-    assert shape.length == pytest.approx(prob.get_val("first_stage:fuselage_length")[0])
+    assert shape.length == pytest.approx(prob.get_val("first_stage:fuselage:length")[0])
     assert shape.base_area == pytest.approx(np.pi * 1.2**2)
     assert shape.x[0] == 0.0 and shape.x[-1] == pytest.approx(shape.length)
     assert np.all(np.diff(shape.x) > 0) and np.all(np.diff(shape.area) >= -1e-12)
@@ -169,7 +169,7 @@ def test_parallel_layout_is_shorter_with_larger_base():
         prob.set_val("first_stage:propellant_mass", 22000.0)
         prob.set_val("upper_stage:propellant_mass", 5000.0)
         prob.run_model()
-        out[key] = {n: prob.get_val(f"first_stage:fuselage_{n}")[0] for n in ("length", "base_area", "height", "wetted_area")}
+        out[key] = {n: prob.get_val(f"first_stage:fuselage:{n}")[0] for n in ("length", "base_area", "height", "wetted_area")}
     assert out["parallel"]["length"] < out["series"]["length"] - 3.0
     assert out["parallel"]["base_area"] > out["series"]["base_area"]  # section 5.2: larger base
     assert out["parallel"]["height"] == pytest.approx(2.4 + 1.6)

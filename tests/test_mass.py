@@ -124,7 +124,7 @@ def test_partials_of_the_mass_components():
     tanks = {"fuel_volume": 4.0, "oxidizer_volume": 18.0, "fuel_tank_length": 2.0, "fuel_tank_diameter": 2.0,
              "oxidizer_tank_length": 4.8, "oxidizer_tank_diameter": 2.4}
     fs = {f"first_stage:{k}": v for k, v in tanks.items()}
-    fs.update({"first_stage:thrust_vac": 531e3, "vehicle:takeoff_mass": 43000.0, "first_stage:fuselage_length": 18.0,
+    fs.update({"first_stage:thrust_vac": 531e3, "vehicle:takeoff_mass": 43000.0, "first_stage:fuselage:length": 18.0,
                "first_stage:wing_area": 40.7, "first_stage:wing_aspect_ratio": 3.16, "first_stage:wing_taper_ratio": 0.25, "first_stage:wing_le_sweep": 0.785,
                "first_stage:wing_thickness_to_chord": 0.08, "first_stage:vertical_tail_area": 3.85, "first_stage:vertical_tail_aspect_ratio": 1.26,
                "first_stage:vertical_tail_taper_ratio": 0.4, "first_stage:vertical_tail_quarter_chord_sweep": 0.7,

@@ -27,7 +27,7 @@ def test_aerodynamics_partials():
     settings = {name: getattr(c.aero, name) for name, _kw in TABLE_SETTINGS}  # the baseline's [aero]
     prob.model.add_subsystem("aero", Aerodynamics(**{**settings, **grid}), promotes=["*"])
     prob.setup(force_alloc_complex=False)
-    prob.set_val("first_stage:fuselage_wing_root_te_to_base", 0.4, units="m")  # a placed wing: the offset has a partial
+    prob.set_val("first_stage:fuselage:wing_root_te_to_base", 0.4, units="m")  # a placed wing: the offset has a partial
     # inside the domain of the inputs bounded below by 0 (a central difference at the bound
     # steps outside it, where the model holds the bound: half the one-sided slope): a blunt
     # fin base (Surface base_thickness_to_chord, case range 0-0.3), nozzle exits of 0.5 m^2

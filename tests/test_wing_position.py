@@ -19,7 +19,7 @@ def _arm_and_offset(config):
     prob = build_vehicle_problem(config)
     prob.run_model()
     return (float(prob.get_val("first_stage:vertical_tail_arm", units="m")[0]),
-            float(prob.get_val("first_stage:fuselage_wing_root_te_to_base", units="m")[0]))
+            float(prob.get_val("first_stage:fuselage:wing_root_te_to_base", units="m")[0]))
 
 
 def test_rule_formula_spot_value():

@@ -119,6 +119,13 @@ CASE_REFERENCES = {
 }
 
 
+# case keys whose variable is not the key's rule: the fuselage's computed length and boat-tail
+# length are first_stage:fuselage:length / :boattail_length (outputs); the case's own values,
+# inputs only when set, are the given ones
+CASE_VARIABLES = {"first_stage.fuselage.length_m": "first_stage:fuselage:given_length",
+                  "first_stage.fuselage.boattail_length_m": "first_stage:fuselage:given_boattail_length"}
+
+
 def case_fields(cls: type, prefix: str = "") -> Iterator[tuple[str, dataclasses.Field, Any]]:
     """(key path, field, type hint) of every leaf key of the case schema class ``cls``."""
     hints = typing.get_type_hints(cls)
@@ -144,7 +151,8 @@ def _default(f: dataclasses.Field) -> Any:
 def _case_entries() -> Iterator[Quantity]:
     for key, f, _typ in case_fields(CaseConfig):
         yield Quantity(key=key, units=CASE_UNITS.get(key), description=f.metadata.get("doc", ""),
-                       reference=CASE_REFERENCES.get(key, ""), default=_default(f))
+                       reference=CASE_REFERENCES.get(key, ""), default=_default(f),
+                       variable_name=CASE_VARIABLES.get(key))
 
 
 # --------------------------------------------------------------------------- summary keys
@@ -201,13 +209,15 @@ _VEHICLE = _summary("vehicle", [
     *_stage_rows("first_stage"), *_stage_rows("upper_stage"),
     *((f"first_stage.mass_breakdown_kg.{r}", "kg", True, "Table 2.1 row", "Table 2.1") for r in FIRST_STAGE_ROWS),
     *((f"upper_stage.mass_breakdown_kg.{r}", "kg", True, "Table 2.1 row", "Table 2.1") for r in UPPER_STAGE_ROWS),
-    ("first_stage.fuselage_length_m", "m", True, "fuselage length"),
+    ("first_stage.fuselage_length_m", "m", True, "fuselage length", "Eq. 2.15", "first_stage:fuselage:length"),
     ("first_stage.fuselage_diameter_m", "m", False, "fuselage diameter (the case's)", "",
      "first_stage:fuselage:diameter"),
-    ("first_stage.fuselage_height_m", "m", False, "fuselage height"),
-    ("first_stage.fuselage_wetted_area_m2", "m**2", False, "fuselage wetted area"),
-    ("first_stage.fuselage_volume_m3", "m**3", False, "fuselage volume"),
-    ("first_stage.fuselage_base_area_m2", "m**2", False, "the flat base (after a boat-tail, if any)"),
+    ("first_stage.fuselage_height_m", "m", False, "fuselage height", "", "first_stage:fuselage:height"),
+    ("first_stage.fuselage_wetted_area_m2", "m**2", False, "fuselage wetted area", "",
+     "first_stage:fuselage:wetted_area"),
+    ("first_stage.fuselage_volume_m3", "m**3", False, "fuselage volume", "", "first_stage:fuselage:volume"),
+    ("first_stage.fuselage_base_area_m2", "m**2", False, "the flat base (after a boat-tail, if any)", "",
+     "first_stage:fuselage:base_area"),
     ("first_stage.wing_area_m2", "m**2", True, "theoretical wing area of all panels"),
     ("first_stage.wing_span_m", "m", False, "wing span"),
     ("first_stage.wing_aspect_ratio", None, False, "wing aspect ratio"),

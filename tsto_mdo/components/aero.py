@@ -29,7 +29,7 @@ from .case_io import add_case_input, case_choices, schema_options
 from .geometry import PlacementError
 
 W = "first_stage:wing:panels:"  # the case's panel arrays (tsto_mdo.names)
-FUS = "first_stage:fuselage_"  # the geometry component's outputs
+FUS = "first_stage:fuselage:"  # the geometry component's outputs
 REF = "first_stage:reference:"
 SURFACE_KEYS = ("root_chord_m", "tip_chord_m", "span_m", "le_sweep_deg", "thickness_to_chord",
                 "max_thickness_location", "base_thickness_to_chord", "cant_deg", "root_te_to_base_m",

@@ -122,12 +122,12 @@ class GeometryComp(om.ExplicitComponent):
         add_case_input(self, "upper_stage.payload_length_m", 1.0)
         self._add_placement_inputs()
         for name, units, desc in BODY_OUTPUTS:
-            self.add_output(f"first_stage:fuselage_{name}", 1.0, units=units, desc=desc)
+            self.add_output(f"first_stage:fuselage:{name}", 1.0, units=units, desc=desc)
         n = o["n_stations"]
-        self.add_output("first_stage:fuselage_x", np.linspace(0.0, 1.0, n), units="m", desc="stations from the nose")
-        self.add_output("first_stage:fuselage_area_distribution", np.ones(n), units="m**2", desc="cross-section at x")
+        self.add_output("first_stage:fuselage:x", np.linspace(0.0, 1.0, n), units="m", desc="stations from the nose")
+        self.add_output("first_stage:fuselage:area_distribution", np.ones(n), units="m**2", desc="cross-section at x")
         self.add_output("first_stage:vertical_tail_arm", 1.0, units="m", desc="l_v of Eq. 2.31")
-        self.add_output("first_stage:fuselage_wing_root_te_to_base", 0.0, units="m",
+        self.add_output("first_stage:fuselage:wing_root_te_to_base", 0.0, units="m",
                         desc="wing theoretical root trailing edge ahead of the fuselage base")
         deps, self.conditional_partials = self.dependencies()
         for of, wrt in deps.items():
@@ -196,33 +196,33 @@ class GeometryComp(om.ExplicitComponent):
         section = [d_fus]
         nose = section + [fus + ":nose_length_to_diameter"]
         for name in ("height", "equivalent_diameter", "section_area", "section_perimeter", "base_area"):
-            deps[f"{fus}_{name}"] = section
+            deps[f"{fus}:{name}"] = section
         for name in ("nose_length", "area_distribution"):
-            deps[f"{fus}_{name}"] = nose
+            deps[f"{fus}:{name}"] = nose
         # Eq. 2.15 (series) or nose + max(tanks, upper stage) + engine (parallel); stations,
         # volume and wetted area from the length and the section
         length = nose + ["first_stage:propellant_mass", "first_stage:engine:mixture_ratio",
                          "first_stage:thrust_vac"] + [w for w in deps["upper_stage:length"] if w != d_fus]
         # an existing airframe's length (the case's override) replaces the packaging's
-        override = [fus + ":length"] if o["own_length"] else []
-        boattail = [fus + ":base_diameter", fus + ":boattail_length"] if o["boattail"] else []
+        override = [fus + ":given_length"] if o["own_length"] else []
+        boattail = [fus + ":base_diameter", fus + ":given_boattail_length"] if o["boattail"] else []
         if override:  # the packaging's length no longer sets the body
             length = [w for w in length if w in nose]
         branch = set()
         for name in ("length", "x", "volume", "wetted_area"):
-            deps[f"{fus}_{name}"] = length + override
+            deps[f"{fus}:{name}"] = length + override
             if o["layout"] == "parallel":  # the bay is the longer of the two
-                branch |= {(f"{fus}_{name}", w) for w in length if w not in nose and w != "first_stage:thrust_vac"}
+                branch |= {(f"{fus}:{name}", w) for w in length if w not in nose and w != "first_stage:thrust_vac"}
         if override:  # the case's length itself (the stations still follow the nose)
-            deps[fus + "_length"] = override
+            deps[fus + ":length"] = override
         # a boat-tail shapes the stations' areas, the volume and the wetted area (not the
         # stations), and its base diameter sets the base
         for name in ("volume", "wetted_area", "area_distribution"):
-            deps[f"{fus}_{name}"] = deps[f"{fus}_{name}"] + boattail
+            deps[f"{fus}:{name}"] = deps[f"{fus}:{name}"] + boattail
         if boattail:  # the boat-tail's stations move with the length
-            deps[fus + "_boattail_length"] = [fus + ":boattail_length"]
-            deps[fus + "_area_distribution"] += override + [w for w in length if w not in nose]
-            deps[fus + "_base_area"] = [fus + ":base_diameter"]
+            deps[fus + ":boattail_length"] = [fus + ":given_boattail_length"]
+            deps[fus + ":area_distribution"] += override + [w for w in length if w not in nose]
+            deps[fus + ":base_area"] = [fus + ":base_diameter"]
         return branch
 
     def _placement_dependencies(self) -> dict[str, list[str]]:
@@ -234,7 +234,7 @@ class GeometryComp(om.ExplicitComponent):
         # Eq. 2.31 l_v: both quarter-chord points are placed from the fuselage base, so the
         # fuselage length cancels; with the MAC-quarter-chord rule the wing's point is the
         # case's position itself, so its chords and MAC cancel too
-        return {"first_stage:fuselage_wing_root_te_to_base": [pos] + (wing if mac_qc else []),
+        return {"first_stage:fuselage:wing_root_te_to_base": [pos] + (wing if mac_qc else []),
                 "first_stage:vertical_tail_arm": [pos] + ([] if mac_qc else wing) + [
                     "first_stage:vertical_tail:" + k
                     for k in ("root_chord", "tip_chord", "span", "le_sweep", "root_te_to_base")]}
@@ -256,8 +256,8 @@ class GeometryComp(om.ExplicitComponent):
             fuselage_diameter=d_fus, upper_stage_diameter=d_us, payload_length=x("upper_stage:payload_length"),
             nose_length_to_diameter=x("first_stage:fuselage:nose_length_to_diameter"), layout=o["layout"])
         if o["own_length"]:
-            out["length"] = x("first_stage:fuselage:length") + 0.0 * out["length"]
-        boattail = x("first_stage:fuselage:boattail_length") if o["boattail"] else 0.0
+            out["length"] = x("first_stage:fuselage:given_length") + 0.0 * out["length"]
+        boattail = x("first_stage:fuselage:given_boattail_length") if o["boattail"] else 0.0
         base_area = (0.25 * np.pi * x("first_stage:fuselage:base_diameter") ** 2 if o["boattail"]
                      else out["section_area"])
         out["base_area"] = base_area
@@ -285,20 +285,20 @@ class GeometryComp(om.ExplicitComponent):
         own = self.options["upper_stage_diameter"]  # 0: the fuselage's
         outputs["upper_stage:diameter"] = own if own > 0.0 else inputs["first_stage:fuselage:diameter"]
         for name in ("length", "height", "equivalent_diameter", "nose_length", "section_area", "section_perimeter"):
-            outputs[f"first_stage:fuselage_{name}"] = out[name]
-        outputs["first_stage:fuselage_wetted_area"] = wetted
-        outputs["first_stage:fuselage_volume"] = volume
-        outputs["first_stage:fuselage_base_area"] = out["base_area"]
-        outputs["first_stage:fuselage_boattail_length"] = out["boattail_length"]
-        outputs["first_stage:fuselage_x"] = x
-        outputs["first_stage:fuselage_area_distribution"] = area
+            outputs[f"first_stage:fuselage:{name}"] = out[name]
+        outputs["first_stage:fuselage:wetted_area"] = wetted
+        outputs["first_stage:fuselage:volume"] = volume
+        outputs["first_stage:fuselage:base_area"] = out["base_area"]
+        outputs["first_stage:fuselage:boattail_length"] = out["boattail_length"]
+        outputs["first_stage:fuselage:x"] = x
+        outputs["first_stage:fuselage:area_distribution"] = area
         self._check_placement(inputs, np.real(out["length"]), np.real(te_to_base),
                               0.5 * np.real(out["equivalent_diameter"]))
         if np.real(arm) <= 0.0:
             raise om.AnalysisError(f"geometry: vertical tail quarter-chord point is not aft of the wing's "
                                    f"(l_v = {np.real(arm):.3f} m); move the tail aft or the wing forward")
         outputs["first_stage:vertical_tail_arm"] = arm
-        outputs["first_stage:fuselage_wing_root_te_to_base"] = te_to_base
+        outputs["first_stage:fuselage:wing_root_te_to_base"] = te_to_base
 
     def _check_placement(self, inputs, length: float, te_to_base: float, half_width: float) -> None:
         """Wing, tails, surfaces and fairings on the fuselage just sized (case.misplaced_part);

@@ -162,9 +162,9 @@ class FirstStageMass(om.ExplicitComponent):
         _add_propulsion_inputs(self, "first_stage")
         self.add_input("vehicle:takeoff_mass", 4e4, units="kg", desc="take-off mass W_TO")
         self.add_input("upper_stage:total_mass", 6e3, units="kg", desc="payload of the first stage")
-        self.add_input("first_stage:fuselage_length", 15.0, units="m")
-        self.add_input("first_stage:fuselage_height", 2.4, units="m")
-        self.add_input("first_stage:fuselage_equivalent_diameter", 2.4, units="m")
+        self.add_input("first_stage:fuselage:length", 15.0, units="m")
+        self.add_input("first_stage:fuselage:height", 2.4, units="m")
+        self.add_input("first_stage:fuselage:equivalent_diameter", 2.4, units="m")
         for name, units in (("area", "m**2"), ("aspect_ratio", None), ("taper_ratio", None),
                             ("le_sweep", "rad"), ("thickness_to_chord", None)):
             self.add_input(f"first_stage:wing_{name}", 1.0, units=units)
@@ -179,14 +179,14 @@ class FirstStageMass(om.ExplicitComponent):
         for row in phys.FIRST_STAGE_ROWS:
             self.add_output(f"first_stage:mass_breakdown:{row}", 100.0, units="kg", ref=1e3)
         self.add_output("first_stage:dry_mass", 7000.0, units="kg", ref=1e3)
-        rows = _propulsion_dependencies(self, "first_stage", "first_stage:fuselage_equivalent_diameter",
-                                        "first_stage:fuselage_length")
+        rows = _propulsion_dependencies(self, "first_stage", "first_stage:fuselage:equivalent_diameter",
+                                        "first_stage:fuselage:length")
         w_to, n_ult = "vehicle:takeoff_mass", "first_stage:structure:ultimate_load_factor"
         rows.update({
             "payload_bay": ["upper_stage:total_mass"],  # Eq. 2.28 with the upper stage as payload
             # Eq. 2.30: q_dive, W_TO, l / h_f
-            "fuselage": ["first_stage:structure:dive_dynamic_pressure", w_to, "first_stage:fuselage_length",
-                         "first_stage:fuselage_height"],
+            "fuselage": ["first_stage:structure:dive_dynamic_pressure", w_to, "first_stage:fuselage:length",
+                         "first_stage:fuselage:height"],
             # Eq. 2.29: W_TO, n_ult, t/c, LE sweep, taper, AR, S
             "wing": [w_to, n_ult] + [f"first_stage:wing_{k}" for k in ("thickness_to_chord", "le_sweep",
                                                                        "taper_ratio", "aspect_ratio", "area")],
@@ -213,13 +213,13 @@ class FirstStageMass(om.ExplicitComponent):
                                "tail_arm": v("first_stage:vertical_tail_arm"),
                                "rudder_to_tail_area": v("first_stage:vertical_tail:rudder_to_tail_area"),
                                "count": self.options["vertical_tail_count"]},
-                fuselage_height=v("first_stage:fuselage_height"),
+                fuselage_height=v("first_stage:fuselage:height"),
                 ultimate_load_factor=v("first_stage:structure:ultimate_load_factor"),
                 dive_dynamic_pressure=v("first_stage:structure:dive_dynamic_pressure"),
                 max_mach_sea_level=v("first_stage:structure:max_mach_sea_level"),
                 dry_mass_factor=v("uncertainty:first_stage_dry_mass"),
-                **_propulsion_kwargs(self, inputs, "first_stage", v("first_stage:fuselage_equivalent_diameter"),
-                                     v("first_stage:fuselage_length")))
+                **_propulsion_kwargs(self, inputs, "first_stage", v("first_stage:fuselage:equivalent_diameter"),
+                                     v("first_stage:fuselage:length")))
         except ValueError as exc:
             raise om.AnalysisError(f"first-stage mass: {exc}") from None
         if not np.isfinite(np.real(dry)):

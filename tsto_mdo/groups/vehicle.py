@@ -11,7 +11,7 @@ set from the case by :func:`~tsto_mdo.components.case_io.set_case_input_defaults
 output the summary reports is named by its summary key (``first_stage.dry_mass_kg`` ->
 ``first_stage:dry_mass``, ``first_stage.mass_breakdown_kg.wing`` ->
 ``first_stage:mass_breakdown:wing``); intermediate outputs follow the same pattern
-(``first_stage:wing_mac``, ``first_stage:fuselage_nose_length``).
+(``first_stage:wing_mac``, ``first_stage:fuselage:nose_length``).
 """
 from __future__ import annotations
 
@@ -163,7 +163,7 @@ def mass_loop_divergence(prob: om.Problem, path: str = "", iterations: int = 3) 
     top = max(growth, key=lambda r: abs(growth[r]))
     share = growth[top] / sum(growth.values()) if sum(growth.values()) else 1.0
     gain = steps[-1] / steps[-2] if steps[-2] else math.inf
-    length = float(prob.get_val(f"{pre}first_stage:fuselage_length", units="m")[0])
+    length = float(prob.get_val(f"{pre}first_stage:fuselage:length", units="m")[0])
     diameter = float(prob.get_val(f"{pre}first_stage:fuselage:diameter", units="m")[0])
     what = "diverges" if gain >= 1.0 else "converges slowly"
     return (f"the mass loop {what}: each iteration adds {steps[-1] / w[-1]:.1%} to the take-off mass "
@@ -186,7 +186,7 @@ def build_vehicle_problem(config: CaseConfig) -> om.Problem:
 def vehicle_body_shape(prob: om.Problem, path: str = "", n: int = 81) -> BodyShape:
     """Fuselage :class:`BodyShape` of a run vehicle model (for friction, wave and base drag)."""
     pre = f"{path}." if path else ""
-    g = lambda name: float(prob.get_val(f"{pre}first_stage:fuselage_{name}")[0])  # noqa: E731
+    g = lambda name: float(prob.get_val(f"{pre}first_stage:fuselage:{name}")[0])  # noqa: E731
     return body_shape(g("length"), g("nose_length"), g("section_area"), g("section_perimeter"), n,
                       base_area=g("base_area"),
                       boattail_length=g("boattail_length"))
