@@ -29,7 +29,7 @@ def main(names=None) -> list[dict]:
     rows = []
     for name in names or DRIVERS:
         driver, algorithm = DRIVERS[name]
-        config = with_overrides(base, {"optimize.driver": driver, "optimize.algorithm": algorithm})
+        config = with_overrides(base, {"optimize.library": driver, "optimize.algorithm": algorithm})
         try:
             resolve_optimizer(config.optimize)
         except CaseError as exc:

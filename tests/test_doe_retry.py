@@ -26,7 +26,7 @@ def _closed(tmp_path: Path, driver: str = "scipy") -> Path:
 [case]
 name = "closed_two"
 [optimize]
-driver = "{driver}"
+library = "{driver}"
 max_iterations = 3
 fd_form = "forward"
 [[optimize.design_variables]]

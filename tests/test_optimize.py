@@ -46,24 +46,28 @@ def test_library_algorithm_and_the_old_names(tmp_path):
     def choice(body):
         return resolve_optimizer(load_case(_case(tmp_path, "[optimize]\n" + body)).optimize)
 
-    old = choice('driver = "slsqp"\n')  # the old spelling: SciPy + SLSQP
-    assert (old.algorithm.library, old.algorithm.name) == ("scipy", "SLSQP")
-    assert old.settings == {"maxiter": 30, "tol": 1e-4}
-    cob = choice('driver = "cobyla"\n')
+    slsqp = choice('library = "scipy"\nalgorithm = "SLSQP"\n')
+    assert (slsqp.algorithm.library, slsqp.algorithm.name) == ("scipy", "SLSQP")
+    assert slsqp.settings == {"maxiter": 30, "tol": 1e-4}
+    cob = choice('library = "scipy"\nalgorithm = "COBYLA"\n')
     assert (cob.algorithm.name, cob.settings["catol"]) == ("COBYLA", 1e-4)  # its constraint tolerance
-    assert choice('driver = "scipy"\nalgorithm = "slsqp"\n').algorithm.name == "SLSQP"
+    assert choice('library = "scipy"\nalgorithm = "slsqp"\n').algorithm.name == "SLSQP"
     with pytest.raises(CaseError, match="offers SLSQP, COBYLA"):
-        choice('driver = "scipy"\nalgorithm = "IPOPT"\n')
-    with pytest.raises(CaseError, match="contradicts driver = 'slsqp'"):
-        choice('driver = "slsqp"\nalgorithm = "COBYLA"\n')
+        choice('library = "scipy"\nalgorithm = "IPOPT"\n')
+    # the old key and its old values: refused, naming what to write (tsto_mdo.case.RENAMED_KEYS)
+    with pytest.raises(CaseError, match="key 'optimize.driver' was renamed: it is now 'optimize.library' "
+                                        'with library = "scipy", algorithm = "SLSQP"'):
+        choice('driver = "slsqp"\n')
+    with pytest.raises(CaseError, match="it is now 'optimize.library'$"):
+        choice('driver = "ipopt"\n')
     with pytest.raises(CaseError, match="not an option of SciPy SLSQP; allowed: ftol, maxiter$"):
-        choice('driver = "scipy"\n[optimize.options]\nacc = 1e-6\n')
+        choice('library = "scipy"\n[optimize.options]\nacc = 1e-6\n')
     with pytest.raises(CaseError, match="set by tsto optimize itself"):
-        choice('driver = "scipy"\n[optimize.options]\nmaxiter = 5\n')
+        choice('library = "scipy"\n[optimize.options]\nmaxiter = 5\n')
     with pytest.raises(CaseError, match="optimize.options.x = \\[1\\]: expected a finite number"):
         choice('[optimize.options]\nx = [1]\n')
     # the options table survives dump_case -> load_case (optimum.toml)
-    cfg = load_case(_case(tmp_path, '[optimize]\ndriver = "scipy"\n[optimize.options]\nftol = 1e-7\n'))
+    cfg = load_case(_case(tmp_path, '[optimize]\nlibrary = "scipy"\n[optimize.options]\nftol = 1e-7\n'))
     back = tmp_path / "back.toml"
     back.write_text(dump_case(cfg))
     assert load_case(back).optimize.options == {"ftol": 1e-7}
@@ -72,7 +76,7 @@ def test_library_algorithm_and_the_old_names(tmp_path):
 
 @needs_ipopt
 def test_ipopt_options_are_checked_by_ipopt(tmp_path, capsys):
-    cfg = load_case(_case(tmp_path, '[optimize]\ndriver = "ipopt"\n[optimize.options]\n'
+    cfg = load_case(_case(tmp_path, '[optimize]\nlibrary = "ipopt"\n[optimize.options]\n'
                                     'mu_strategy = "adaptive"\nbound_push = 1\nhonor_original_bounds = true\n'))
     c = resolve_optimizer(cfg.optimize)
     assert c.algorithm.name == "IPOPT"
@@ -80,11 +84,11 @@ def test_ipopt_options_are_checked_by_ipopt(tmp_path, capsys):
     assert c.settings == {"max_iter": 30, "tol": 1e-4, "constr_viol_tol": 1e-4, "mu_strategy": "adaptive",
                           "bound_push": 1.0, "honor_original_bounds": "yes"}
     assert isinstance(c.settings["bound_push"], float)
-    bad = _case(tmp_path, '[optimize]\ndriver = "ipopt"\n[optimize.options]\nprint_level = 99\n', "bad.toml")
+    bad = _case(tmp_path, '[optimize]\nlibrary = "ipopt"\n[optimize.options]\nprint_level = 99\n', "bad.toml")
     assert cli_main(["optimize", str(bad), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert "optimize.options.print_level = 99" in err and "0 <= (5) <= 12" in err  # IPOPT's range
-    bad.write_text(f'extends = "{BASE}"\n[optimize]\ndriver = "ipopt"\n[optimize.options]\n'
+    bad.write_text(f'extends = "{BASE}"\n[optimize]\nlibrary = "ipopt"\n[optimize.options]\n'
                    '"Major iterations limit" = 3\n')
     assert cli_main(["optimize", str(bad), "--out", str(tmp_path / "o")]) == 2
     assert "It is not a valid option" in capsys.readouterr().err
@@ -93,13 +97,13 @@ def test_ipopt_options_are_checked_by_ipopt(tmp_path, capsys):
 @needs_pyoptsparse
 def test_pyoptsparse_options_are_named_per_algorithm(tmp_path, capsys):
     def choice(body):
-        return resolve_optimizer(load_case(_case(tmp_path, '[optimize]\ndriver = "pyoptsparse"\n' + body)).optimize)
+        return resolve_optimizer(load_case(_case(tmp_path, '[optimize]\nlibrary = "pyoptsparse"\n' + body)).optimize)
 
     assert choice('algorithm = "SLSQP"\n').settings == {"MAXIT": 30, "ACC": 1e-4}
     assert choice('algorithm = "IPOPT"\n').settings == {"max_iter": 30, "tol": 1e-4, "constr_viol_tol": 1e-4}
     assert choice('algorithm = "CONMIN"\n').settings == {"ITMAX": 30, "DELFUN": 1e-4}
     # SNOPT's names are not SLSQP's (pyOptSparse itself says so)
-    bad = _case(tmp_path, '[optimize]\ndriver = "pyoptsparse"\nalgorithm = "SLSQP"\n[optimize.options]\n'
+    bad = _case(tmp_path, '[optimize]\nlibrary = "pyoptsparse"\nalgorithm = "SLSQP"\n[optimize.options]\n'
                           '"Major iterations limit" = 3\n', "bad.toml")
     assert cli_main(["optimize", str(bad), "--out", str(tmp_path / "o")]) == 2
     assert "not a valid SLSQP option" in capsys.readouterr().err
@@ -115,9 +119,9 @@ def no_setup(monkeypatch):
 
 
 @pytest.mark.parametrize("body,module,says", [
-    ('driver = "ipopt"\n', "cyipopt", "pip install 'tsto-mdo[opt]'"),
-    ('driver = "pyoptsparse"\nalgorithm = "IPOPT"\n', "pyoptsparse", "github.com/mdolab/pyoptsparse"),
-    ('driver = "snopt"\n', "pyoptsparse", "needs pyOptSparse"),
+    ('library = "ipopt"\n', "cyipopt", "pip install 'tsto-mdo[opt]'"),
+    ('library = "pyoptsparse"\nalgorithm = "IPOPT"\n', "pyoptsparse", "github.com/mdolab/pyoptsparse"),
+    ('library = "pyoptsparse"\nalgorithm = "SNOPT"\n', "pyoptsparse", "needs pyOptSparse"),
 ])
 def test_missing_optimizer_exits_2_with_what_to_install(tmp_path, capsys, monkeypatch, no_setup, body, module, says):
     monkeypatch.setitem(sys.modules, module, None)  # import -> ImportError, as on a machine without it
@@ -135,7 +139,7 @@ def test_optimizer_missing_from_the_pyoptsparse_build_exits_2(tmp_path, capsys, 
         pytest.skip("this pyOptSparse has SNOPT")
     except Exception:
         pass
-    path = _case(tmp_path, '[optimize]\ndriver = "snopt"\n')
+    path = _case(tmp_path, '[optimize]\nlibrary = "pyoptsparse"\nalgorithm = "SNOPT"\n')
     assert cli_main(["optimize", str(path), "--out", str(tmp_path / "o")]) == 2
     assert "was built without it (SNOPT is licensed" in capsys.readouterr().err
 
@@ -169,7 +173,7 @@ def test_pyoptsparse_option_types_are_its_own(tmp_path, no_setup):
     """pyOptSparse lists each optimizer's option types; those of IPOPT it passes through
     unchecked are checked by IPOPT (pyOptSparse 2.15.1 accepts mu_strategy = 3)."""
     def choice(body):
-        return resolve_optimizer(load_case(_case(tmp_path, '[optimize]\ndriver = "pyoptsparse"\n' + body)).optimize)
+        return resolve_optimizer(load_case(_case(tmp_path, '[optimize]\nlibrary = "pyoptsparse"\n' + body)).optimize)
     with pytest.raises(CaseError, match="IPRINT = True: pyOptSparse SLSQP expects a value of type int"):
         choice('[optimize.options]\nIPRINT = true\n')
     assert choice('algorithm = "PSQP"\n[optimize.options]\nTOLC = 1\n').settings["TOLC"] == 1.0
@@ -421,9 +425,9 @@ def _short(tmp_path, body, iterations=3):
 
 
 @pytest.mark.parametrize("body,algorithm,out_file", [
-    ('driver = "ipopt"\n', "IPOPT", "IPOPT.out"),
-    pytest.param('driver = "pyoptsparse"\nalgorithm = "SLSQP"\n', "SLSQP", "SLSQP.out", marks=needs_pyoptsparse),
-    pytest.param('driver = "pyoptsparse"\nalgorithm = "IPOPT"\n', "IPOPT", "IPOPT.out", marks=needs_pyoptsparse),
+    ('library = "ipopt"\n', "IPOPT", "IPOPT.out"),
+    pytest.param('library = "pyoptsparse"\nalgorithm = "SLSQP"\n', "SLSQP", "SLSQP.out", marks=needs_pyoptsparse),
+    pytest.param('library = "pyoptsparse"\nalgorithm = "IPOPT"\n', "IPOPT", "IPOPT.out", marks=needs_pyoptsparse),
 ], ids=["ipopt", "pyoptsparse SLSQP", "pyoptsparse IPOPT"])
 def test_short_run_bookkeeping_is_the_same_for_every_driver(tmp_path, monkeypatch, body, algorithm, out_file):
     """Three iterations of optimize_baseline: history, counts, iterations from the optimizer
@@ -469,7 +473,7 @@ NEAR_OPTIMUM = {"trajectory.staging_flight_path_angle_deg": 81.8, "first_stage.p
 def _near_optimum(driver: str):
     from tsto_mdo.case import with_overrides
     keys = dict(NEAR_OPTIMUM)  # design-variable names are case keys
-    return with_overrides(load_case(BASE), {**keys, "optimize.driver": driver})
+    return with_overrides(load_case(BASE), {**keys, "optimize.library": driver})
 
 
 def _check_optimum(res, out: Path, abs_pmf=3e-6):
@@ -518,10 +522,10 @@ def test_converged_optimizer_whose_optimum_fails_the_checks_is_not_a_success(tmp
 
 
 WHOLE_RUNS = {
-    "scipy SLSQP": ('driver = "scipy"\n', None),
-    "ipopt": ('driver = "ipopt"\n', "cyipopt"),
-    "pyoptsparse SLSQP": ('driver = "pyoptsparse"\nalgorithm = "SLSQP"\n', "pyoptsparse"),
-    "pyoptsparse IPOPT": ('driver = "pyoptsparse"\nalgorithm = "IPOPT"\n', "pyoptsparse"),
+    "scipy SLSQP": ('library = "scipy"\n', None),
+    "ipopt": ('library = "ipopt"\n', "cyipopt"),
+    "pyoptsparse SLSQP": ('library = "pyoptsparse"\nalgorithm = "SLSQP"\n', "pyoptsparse"),
+    "pyoptsparse IPOPT": ('library = "pyoptsparse"\nalgorithm = "IPOPT"\n', "pyoptsparse"),
 }
 
 

@@ -135,3 +135,20 @@ def test_the_one_solver_section_reaches_the_solvers():
     prob.setup(check=False)
     solver = prob.model.mass_loop.nonlinear_solver
     assert isinstance(solver, om.NewtonSolver) and solver.options["maxiter"] == 7
+
+
+@pytest.mark.parametrize("guidance", ["steps", "optimal"])
+def test_every_summary_entry_names_a_variable_of_the_model(guidance):
+    """Each summary key is read from the variable its entry names: an output of the Mission,
+    or (an echo such as upper_stage.payload_mass_kg) a case input of it."""
+    from tsto_mdo.case import with_overrides
+    from tsto_mdo.groups.mission import mission_names
+    config = load_case(ROOT / "cases" / "baseline.toml")
+    if guidance == "optimal":
+        config = with_overrides(config, {"upper_stage.guidance": "optimal", "upper_stage.steering": []})
+    inputs, outputs = mission_names(config)
+    inputs = {names.variable(k) for k in inputs}
+    entries = registry.SUMMARY if guidance == "optimal" else [q for q in registry.SUMMARY
+                                                             if q not in registry.STEERING_LAW]
+    missing = [q.key for q in entries if q.variable not in outputs | inputs]
+    assert not missing, missing

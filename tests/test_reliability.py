@@ -472,7 +472,7 @@ def test_wing_off_the_fuselage_refused_by_vehicle_and_run_alike(tmp_path):
 # ----------------------------------------------------------------- interrupted optimisation
 INTERRUPTED_CASE = """
 [optimize]
-driver = "scipy"
+library = "scipy"
 max_iterations = 30
 fd_form = "forward"
 [[optimize.design_variables]]

@@ -633,13 +633,12 @@ class Constraint:
 @section
 class Optimize:
     """`tsto optimize` (tsto_mdo.drivers.optimize). The optimizer is a library and an algorithm:
-    driver = "scipy" (algorithm "SLSQP" | "COBYLA"), "ipopt" (cyipopt, no pyOptSparse needed) or
-    "pyoptsparse" ("SLSQP" | "IPOPT" | "CONMIN" | "PSQP" | "SNOPT" ...). The old names "slsqp" and
-    "cobyla" mean scipy with that algorithm, "snopt" pyoptsparse + SNOPT. Whether the optimizer is
+    library = "scipy" (algorithm "SLSQP" | "COBYLA"), "ipopt" (cyipopt, no pyOptSparse needed) or
+    "pyoptsparse" ("SLSQP" | "IPOPT" | "CONMIN" | "PSQP" | "SNOPT" ...). Whether the optimizer is
     installed, and the names in `options`, are checked when `tsto optimize` starts
     (tsto_mdo.drivers.optimizers), not when the case loads, so that a case can be run anywhere."""
-    driver: Literal["scipy", "ipopt", "pyoptsparse", "slsqp", "cobyla", "snopt"] = spec("scipy")
-    algorithm: str = spec("")  # "" = the library's default (SLSQP; IPOPT for driver = "ipopt")
+    library: Literal["scipy", "ipopt", "pyoptsparse"] = spec("scipy")
+    algorithm: str = spec("")  # "" = the library's default (SLSQP; IPOPT for library = "ipopt")
     # options passed through to the optimizer under its own names (e.g. IPOPT's
     # "mu_strategy", SLSQP's "ftol"); each is checked against what that optimizer accepts
     options: dict[str, bool | int | float | str] = spec({})
@@ -883,7 +882,10 @@ RENAMED_KEYS = {
     **{f"model.{k}": f"solver.{k}" for k in ("size_to_orbit", "couple_dive_pressure", "record")},
     **{f"model.{k}": f"solver.mission_loop.{k}" for k in ("max_iterations", "rtol")},
     "model": "solver",  # the [model] table is now part of [solver]
+    "optimize.driver": "optimize.library",  # "driver" is OpenMDAO's word for what runs the model
 }
+# the old optimize.driver values that named an algorithm too -> what to write now
+_OLD_DRIVERS = {"slsqp": ("scipy", "SLSQP"), "cobyla": ("scipy", "COBYLA"), "snopt": ("pyoptsparse", "SNOPT")}
 
 REMOVED_KEYS = {
     **{f"aero.{k}": _LOGISTIC for k in ("bridge_k_newton", "bridge_k_arrow", "bridge_mach_mid_newton",
@@ -1090,7 +1092,10 @@ def _refuse_renamed(path: str, value: Any) -> None:
         if first in RENAMED_KEYS:
             path = first
     if path in RENAMED_KEYS:
-        raise CaseError(f"key '{path}' was renamed: it is now '{RENAMED_KEYS[path]}'")
+        note = ""
+        if path == "optimize.driver" and value in _OLD_DRIVERS:
+            note = ' with library = "{}", algorithm = "{}"'.format(*_OLD_DRIVERS[value])
+        raise CaseError(f"key '{path}' was renamed: it is now '{RENAMED_KEYS[path]}'{note}")
 
 
 def _build(cls: type, raw: dict, prefix: str = "") -> Any:

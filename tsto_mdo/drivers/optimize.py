@@ -1,6 +1,6 @@
 """`tsto optimize CASE`: minimise the upper-stage propellant fraction over the case's design variables.
 
-The case's ``[optimize]`` table names the optimizer (``driver`` / ``algorithm`` / ``options``,
+The case's ``[optimize]`` table names the optimizer (``library`` / ``algorithm`` / ``options``,
 see :mod:`tsto_mdo.drivers.optimizers`), the design variables (with bounds), the objective
 and extra constraints; the mission constraints are always on: back on the runway
 (downrange at landing <= 0) and the target orbit reached with propellant left >= 0,

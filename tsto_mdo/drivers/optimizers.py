@@ -67,7 +67,6 @@ ALGORITHMS = {a.library + ":" + a.name: a for a in (
               note="SNOPT is licensed: it must be compiled into pyOptSparse from its own source"),
 )}
 DEFAULT_ALGORITHM = {"scipy": "SLSQP", "ipopt": "IPOPT", "pyoptsparse": "SLSQP"}
-LEGACY = {"slsqp": ("scipy", "SLSQP"), "cobyla": ("scipy", "COBYLA"), "snopt": ("pyoptsparse", "SNOPT")}
 
 
 @dataclass(frozen=True)
@@ -94,13 +93,7 @@ class OptimizerChoice:
 
 
 def _library_and_algorithm(opt) -> tuple[str, str]:
-    if opt.driver in LEGACY:
-        library, name = LEGACY[opt.driver]
-        if opt.algorithm and opt.algorithm.upper() != name:
-            raise CaseError(f"optimize.algorithm = '{opt.algorithm}' contradicts driver = '{opt.driver}' "
-                            f"(which means driver = \"{library}\", algorithm = \"{name}\")")
-        return library, name
-    return opt.driver, (opt.algorithm.upper() or DEFAULT_ALGORITHM[opt.driver])
+    return opt.library, (opt.algorithm.upper() or DEFAULT_ALGORITHM[opt.library])
 
 
 def _check_available(a: Algorithm) -> None:
@@ -108,15 +101,15 @@ def _check_available(a: Algorithm) -> None:
         try:
             import cyipopt  # noqa: F401
         except ImportError:
-            raise CaseError("optimize.driver = 'ipopt' needs cyipopt, which is not installed here: "
-                            + INSTALL["ipopt"] + "; or use driver = \"scipy\"") from None
+            raise CaseError("optimize.library = 'ipopt' needs cyipopt, which is not installed here: "
+                            + INSTALL["ipopt"] + "; or use library = \"scipy\"") from None
     elif a.library == "pyoptsparse":
         try:
             import pyoptsparse
         except ImportError:
-            raise CaseError(f"optimize.driver = 'pyoptsparse' (algorithm '{a.name}') needs pyOptSparse, "
+            raise CaseError(f"optimize.library = 'pyoptsparse' (algorithm '{a.name}') needs pyOptSparse, "
                             "which is not installed here: " + INSTALL["pyoptsparse"]
-                            + "; or use driver = \"scipy\" or \"ipopt\"") from None
+                            + "; or use library = \"scipy\" or \"ipopt\"") from None
         try:
             pyoptsparse.OPT(a.name)
         except Exception as exc:  # pyOptSparse raises ImportError or its own Error for a missing build
@@ -254,7 +247,7 @@ def resolve_optimizer(opt) -> OptimizerChoice:
     key = f"{library}:{name}"
     if key not in ALGORITHMS:
         known = ", ".join(n.split(":")[1] for n in ALGORITHMS if n.startswith(library + ":"))
-        raise CaseError(f"optimize.algorithm = '{opt.algorithm}': driver = \"{library}\" offers {known}")
+        raise CaseError(f"optimize.algorithm = '{opt.algorithm}': library = \"{library}\" offers {known}")
     a = ALGORITHMS[key]
     _check_available(a)
     ours = {a.max_iterations, a.tolerance, a.feasibility} - {None}
