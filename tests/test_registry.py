@@ -152,3 +152,11 @@ def test_every_summary_entry_names_a_variable_of_the_model(guidance):
                                                              if q not in registry.STEERING_LAW]
     missing = [q.key for q in entries if q.variable not in outputs | inputs]
     assert not missing, missing
+
+
+def test_report_labels_come_from_the_entries():
+    from tsto_mdo.reporting.summary import STAGE_ROWS
+    labels = {key: label for label, key in STAGE_ROWS}
+    # units shown as docs/summary_json.md spells them; a dimensionless figure as [-]
+    assert labels["wing_area_m2"] == "wing area [m2]"
+    assert labels["propellant_mass_fraction"] == "propellant mass fraction [-]"

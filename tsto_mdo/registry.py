@@ -32,6 +32,7 @@ SUFFIXES = {
     "km": "_km", "ft": "_ft", "m/s": "_m_s", "s": "_s", "1/s": "_per_s", "deg": "_deg", "K": "_K",
     "kN": "_kN", "MPa": "_MPa", "kPa": "_kPa", "kW/m**2": "_kW_m2",
 }
+SHOWN_UNITS = {"m**2": "m2", "m**3": "m3", "kg/m**3": "kg/m3", "kW/m**2": "kW/m2"}  # as docs/ spell them
 _INDEX = re.compile(r"\[(\d+|i)\]")
 REQUIRED = "required"  # the default of a case key the file must give
 
@@ -49,6 +50,12 @@ class Quantity:
     contract: bool = False  # summary key of every completed run (the C of docs/summary_json.md)
     discipline: str = ""  # summary key: the mission discipline that computes it
     flag: bool = False  # summary key: a 0/1 output reported as a boolean
+    label: str = ""  # summary key: its short name in the printed report
+
+    @property
+    def report_label(self) -> str:
+        """``label [units]`` as the printed report writes it (``[-]``: dimensionless)."""
+        return f"{self.label or self.key.rsplit('.', 1)[-1]} [{SHOWN_UNITS.get(self.units, self.units or '-')}]"
 
     @property
     def variable(self) -> str:
@@ -286,6 +293,26 @@ STEERING_LAW = _summary("upper_stage_trajectory", [
     ("upper_stage.steering_law.pitch_at_staging_deg", "deg", False, "pitch at staging"),
     ("upper_stage.steering_law.pitch_300_s_after_staging_deg", "deg", False, "pitch 300 s after staging"),
 ])
+# the stage figures of the printed report (tsto_mdo.reporting.summary), in its order: key within
+# a stage -> short name
+_STAGE_LABELS = {
+    "total_mass_kg": "total mass", "dry_mass_kg": "dry mass", "propellant_mass_kg": "propellant mass",
+    "payload_mass_kg": "payload mass", "propellant_mass_fraction": "propellant mass fraction",
+    "thrust_vac_kN": "thrust vacuum", "thrust_sl_kN": "thrust sea level", "isp_vac_s": "Isp vacuum",
+    "isp_sl_s": "Isp sea level", "fuselage_length_m": "fuselage / stage length", "length_m": "stage length",
+    "wing_area_m2": "wing area"}
+_VEHICLE = tuple(dataclasses.replace(q, label=_STAGE_LABELS.get(q.key.split(".", 1)[1], "")) for q in _VEHICLE)
+
+
+def stage_report_rows() -> list[tuple[str, str]]:
+    """(report label, key within a stage) of the stage figures the printed report shows."""
+    rows = []
+    for leaf in _STAGE_LABELS:
+        q = next(q for q in _VEHICLE if q.key in (f"first_stage.{leaf}", f"upper_stage.{leaf}"))
+        rows.append((q.report_label, leaf))
+    return rows
+
+
 SUMMARY = _VEHICLE + _AERO + _FIRST_STAGE_FLIGHT + _UPPER_STAGE_FLIGHT + STEERING_LAW
 ENTRIES: dict[str, Quantity] = {**_CASE_KEYS, **{q.key: q for q in SUMMARY}}
 
@@ -342,7 +369,7 @@ class Requirement:
 
     @property
     def row_name(self) -> str:
-        units = lookup(self.key).units
+        units = SHOWN_UNITS.get(lookup(self.key).units, lookup(self.key).units)
         bound = f"<= {self.upper:g}" if self.upper is not None else f">= {self.lower:g}"
         return f"{self.label} [{units}] {bound}" if units else f"{self.label} {bound}"
 

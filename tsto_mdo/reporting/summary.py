@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import registry
 from ..outdir import atomic_write_text
 
 
@@ -84,15 +85,7 @@ def format_stage_columns(title: str, first: dict[str, Any], upper: dict[str, Any
     return "\n".join(lines)
 
 
-STAGE_ROWS = [
-    ("total mass [kg]", "total_mass_kg"), ("dry mass [kg]", "dry_mass_kg"),
-    ("propellant mass [kg]", "propellant_mass_kg"), ("payload mass [kg]", "payload_mass_kg"),
-    ("propellant mass fraction [-]", "propellant_mass_fraction"),
-    ("thrust vacuum [kN]", "thrust_vac_kN"), ("thrust sea level [kN]", "thrust_sl_kN"),
-    ("Isp vacuum [s]", "isp_vac_s"), ("Isp sea level [s]", "isp_sl_s"),
-    ("fuselage / stage length [m]", "fuselage_length_m"), ("stage length [m]", "length_m"),
-    ("wing area [m2]", "wing_area_m2"),
-]
+STAGE_ROWS = registry.stage_report_rows()  # (label [units], key within a stage)
 
 
 # The upper stage's engine has a vacuum nozzle and is lit above ~80 km: its sea-level
