@@ -160,3 +160,17 @@ def test_report_labels_come_from_the_entries():
     # units shown as docs/summary_json.md spells them; a dimensionless figure as [-]
     assert labels["wing_area_m2"] == "wing area [m2]"
     assert labels["propellant_mass_fraction"] == "propellant mass fraction [-]"
+
+
+def test_the_aero_table_computes_exactly_the_registry_aero_keys():
+    """AeroTable.summary_figures (tsto_mdo/aero/table.py) fills the summary's aero keys."""
+    import numpy as np
+    from tsto_mdo.aero.table import AeroTable
+    alpha = np.array([0.0, 5.0, 10.0])
+    mach = np.array([0.3, 0.8, 2.0])
+    cl = np.outer(np.ones(3), 0.08 * alpha)
+    cd = 0.02 + 0.1 * cl**2
+    table = AeroTable(mach=mach, alpha_deg=alpha, cl=cl, cd=cd, s_ref=50.0)
+    figures = table.summary_figures()
+    assert {f"aero.{k}" for k in figures} == set(registry.summary_keys("aero"))
+    assert figures["reference_area_m2"] == 50.0

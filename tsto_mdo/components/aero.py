@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 import openmdao.api as om
 
-from .. import names
+from .. import names, registry
 from ..aero.avl import LatticeGeometryError
 from ..aero.geometry import LAYOUT_CHOICES, AeroGeometry, aero_geometry, layout_choices
 from ..aero.tables import alpha_grid, build_aero_table, mach_grids
@@ -39,8 +39,7 @@ FAIRING_KEYS = ("length_m", "wetted_area_m2", "frontal_area_m2", "base_area_m2",
 # `tsto uq` sets them on one problem instead of rebuilding it per value
 UNCERTAINTY_FACTORS = ("cd0_subsonic", "cdi_subsonic", "cd0_supersonic", "cdi_supersonic",
                        "hypersonic_lift", "base_drag")
-AERO_FIGURES = ("max_lift_to_drag_subsonic", "max_lift_to_drag_subsonic_mach", "max_lift_to_drag_mach_0_3",
-                "alpha_max_lift_to_drag_mach_0_3_deg", "reference_area_m2")
+AERO_FIGURES = tuple(k.split(".", 1)[1] for k in registry.summary_keys("aero"))  # the summary's aero keys
 
 
 # the [aero] keys the table builder reads (all but the excrescence fraction, an input), each with
