@@ -145,14 +145,14 @@ def test_former_case_reads_are_inputs_that_reach_the_model():
     from tsto_mdo.groups.vehicle import build_vehicle_problem
     prob = build_vehicle_problem(load_case(CASES / "baseline.toml"))
     prob.run_model()
-    arm0 = float(prob.get_val("first_stage:vertical_tail_arm", units="m")[0])
+    arm0 = float(prob.get_val("first_stage:vertical_tail:arm", units="m")[0])
     prob.set_val("first_stage:fuselage:nose_length_to_diameter", 2.0)
     prob.set_val("first_stage:vertical_tail:root_te_to_base", 0.5, units="m")
     prob.run_model()
     d_eq = float(prob.get_val("first_stage:fuselage:equivalent_diameter", units="m")[0])
     assert d_eq == pytest.approx(2.4, rel=1e-12)
     assert prob.get_val("first_stage:fuselage:nose_length", units="m")[0] == pytest.approx(2.0 * d_eq, rel=1e-12)
-    assert prob.get_val("first_stage:vertical_tail_arm", units="m")[0] == pytest.approx(arm0 - 0.5, abs=1e-9)
+    assert prob.get_val("first_stage:vertical_tail:arm", units="m")[0] == pytest.approx(arm0 - 0.5, abs=1e-9)
 
 
 def test_rudder_ratio_input_scales_the_tail_mass():
@@ -164,9 +164,9 @@ def test_rudder_ratio_input_scales_the_tail_mass():
     config = load_case(CASES / "baseline.toml")
     prob = case_problem(config, FirstStageMass(**FirstStageMass.case_options(config)))
     prob.setup()
-    for name, value in (("vehicle:takeoff_mass", 43000.0), ("first_stage:vertical_tail_area", 3.85),
-                        ("first_stage:vertical_tail_aspect_ratio", 1.26), ("first_stage:vertical_tail_taper_ratio", 0.4),
-                        ("first_stage:vertical_tail_arm", 1.35)):
+    for name, value in (("vehicle:takeoff_mass", 43000.0), ("first_stage:vertical_tail:area", 3.85),
+                        ("first_stage:vertical_tail:aspect_ratio", 1.26), ("first_stage:vertical_tail:taper_ratio", 0.4),
+                        ("first_stage:vertical_tail:arm", 1.35)):
         prob.set_val(name, value)
     tail = []
     for ratio in (0.2, 0.5):

@@ -333,7 +333,7 @@ def _component(config, inp) -> om.Problem:
                  "upper_stage:total_mass": inp.upper_stage_mass, "first_stage:thrust_vac": inp.thrust.thrust_vac,
                  "first_stage:mass_flow": inp.thrust.mass_flow, "first_stage:exit_area": inp.thrust.exit_area,
                  "first_stage:quality_factor": inp.thrust.quality_factor, "aero:reference_area": inp.aero.s_ref,
-                 "first_stage:wing_le_radius": inp.nose_radius, "aero:CL": inp.aero.cl,
+                 "first_stage:wing:le_radius": inp.nose_radius, "aero:CL": inp.aero.cl,
                  "aero:CD": inp.aero.cd, "aero:CD_plume_relief": inp.aero.extra["cd_plume_relief"]}.items():
         prob.set_val(k, v)
     return prob

@@ -117,10 +117,10 @@ def baseline():
 
 def test_baseline_planform_table_4_1(baseline):
     _, prob = baseline
-    assert prob.get_val("first_stage:wing_area", units="m**2")[0] == pytest.approx(40.7, abs=0.05)
-    assert prob.get_val("first_stage:wing_aspect_ratio")[0] == pytest.approx(3.16, abs=0.01)
-    assert prob.get_val("first_stage:wing_span", units="m")[0] == pytest.approx(11.35)
-    assert prob.get_val("first_stage:wing_taper_ratio")[0] == pytest.approx(1.45 / 5.72)
+    assert prob.get_val("first_stage:wing:area", units="m**2")[0] == pytest.approx(40.7, abs=0.05)
+    assert prob.get_val("first_stage:wing:aspect_ratio")[0] == pytest.approx(3.16, abs=0.01)
+    assert prob.get_val("first_stage:wing:span", units="m")[0] == pytest.approx(11.35)
+    assert prob.get_val("first_stage:wing:taper_ratio")[0] == pytest.approx(1.45 / 5.72)
 
 
 @pytest.mark.xfail(strict=True, reason=(
@@ -186,8 +186,8 @@ def test_partials_geometry_and_planform():
         prob.setup(force_alloc_complex=True)
         prob.set_val("first_stage:thrust_vac", 531e3)
         prob.set_val("upper_stage:thrust_vac", 39.8e3)
-        prob.set_val("first_stage:wing_root_chord", 5.72)
-        prob.set_val("first_stage:wing_x_le_mac", 2.27)
+        prob.set_val("first_stage:wing:root_chord", 5.72)
+        prob.set_val("first_stage:wing:x_le_mac", 2.27)
         prob.run_model()
         data = check_partials_declared(prob, comp, method="fd", form="central", step=1e-6, out_stream=None)
         assert_check_partials(data, atol=1e-4, rtol=1e-4)

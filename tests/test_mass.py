@@ -125,10 +125,10 @@ def test_partials_of_the_mass_components():
              "oxidizer_tank_length": 4.8, "oxidizer_tank_diameter": 2.4}
     fs = {f"first_stage:{k}": v for k, v in tanks.items()}
     fs.update({"first_stage:thrust_vac": 531e3, "vehicle:takeoff_mass": 43000.0, "first_stage:fuselage:length": 18.0,
-               "first_stage:wing_area": 40.7, "first_stage:wing_aspect_ratio": 3.16, "first_stage:wing_taper_ratio": 0.25, "first_stage:wing_le_sweep": 0.785,
-               "first_stage:wing_thickness_to_chord": 0.08, "first_stage:vertical_tail_area": 3.85, "first_stage:vertical_tail_aspect_ratio": 1.26,
-               "first_stage:vertical_tail_taper_ratio": 0.4, "first_stage:vertical_tail_quarter_chord_sweep": 0.7,
-               "first_stage:vertical_tail_arm": 1.35})
+               "first_stage:wing:area": 40.7, "first_stage:wing:aspect_ratio": 3.16, "first_stage:wing:taper_ratio": 0.25, "first_stage:wing:le_sweep": 0.785,
+               "first_stage:wing:thickness_to_chord": 0.08, "first_stage:vertical_tail:area": 3.85, "first_stage:vertical_tail:aspect_ratio": 1.26,
+               "first_stage:vertical_tail:taper_ratio": 0.4, "first_stage:vertical_tail:quarter_chord_sweep": 0.7,
+               "first_stage:vertical_tail:arm": 1.35})
     us = {f"upper_stage:{k}": v / 4 for k, v in tanks.items()}
     us.update({"upper_stage:thrust_vac": 39.8e3})
     for comp, values in ((FirstStageMass(**FirstStageMass.case_options(config)), fs),

@@ -18,7 +18,7 @@ BASELINE = Path(__file__).resolve().parents[1] / "cases" / "baseline.toml"
 def _arm_and_offset(config):
     prob = build_vehicle_problem(config)
     prob.run_model()
-    return (float(prob.get_val("first_stage:vertical_tail_arm", units="m")[0]),
+    return (float(prob.get_val("first_stage:vertical_tail:arm", units="m")[0]),
             float(prob.get_val("first_stage:fuselage:wing_root_te_to_base", units="m")[0]))
 
 

@@ -131,7 +131,7 @@ class FirstStageTrajectoryComp(om.ExplicitComponent):
         self.add_input("first_stage:exit_area", 0.6, units="m**2", desc="all engines")
         self.add_input("first_stage:quality_factor", 0.93, desc="zeta_F")
         self.add_input("aero:reference_area", 40.7, units="m**2", desc="aero reference area")
-        self.add_input("first_stage:wing_le_radius", 0.04, units="m", desc="nose radius of Eq. 3.8")
+        self.add_input("first_stage:wing:le_radius", 0.04, units="m", desc="nose radius of Eq. 3.8")
         self.add_input("aero:CL", np.zeros((nm, na)), desc="CL(Mach, alpha)")
         self.add_input("aero:CD", np.full((nm, na), 0.05), desc="CD(Mach, alpha)")
         self.add_input("aero:CD_plume_relief", np.zeros(nm),
@@ -161,7 +161,7 @@ class FirstStageTrajectoryComp(om.ExplicitComponent):
             inp = FirstStageInputs(dry_mass=x("first_stage:dry_mass"),
                                    propellant_mass=x("first_stage:propellant_mass"),
                                    upper_stage_mass=x("upper_stage:total_mass"), thrust=thrust, aero=table,
-                                   nose_radius=x("first_stage:wing_le_radius"),
+                                   nose_radius=x("first_stage:wing:le_radius"),
                                    launch_elevation=o["launch_elevation"], settings=st,
                                    density_factor=x("uncertainty:atmospheric_density"))
         except ValueError as exc:

@@ -126,7 +126,7 @@ class GeometryComp(om.ExplicitComponent):
         n = o["n_stations"]
         self.add_output("first_stage:fuselage:x", np.linspace(0.0, 1.0, n), units="m", desc="stations from the nose")
         self.add_output("first_stage:fuselage:area_distribution", np.ones(n), units="m**2", desc="cross-section at x")
-        self.add_output("first_stage:vertical_tail_arm", 1.0, units="m", desc="l_v of Eq. 2.31")
+        self.add_output("first_stage:vertical_tail:arm", 1.0, units="m", desc="l_v of Eq. 2.31")
         self.add_output("first_stage:fuselage:wing_root_te_to_base", 0.0, units="m",
                         desc="wing theoretical root trailing edge ahead of the fuselage base")
         deps, self.conditional_partials = self.dependencies()
@@ -139,9 +139,9 @@ class GeometryComp(om.ExplicitComponent):
         n = self.options["n_wing_panels"]
         for key, value in (("root_chord_m", 5.0), ("tip_chord_m", 1.5), ("span_m", 10.0), ("le_sweep_deg", 45.0)):
             add_case_input(self, "first_stage.wing.panels[i]." + key, np.full(n, value))
-        self.add_input("first_stage:wing_root_chord", 5.0, units="m")
-        self.add_input("first_stage:wing_x_le_mac", 2.0, units="m")
-        self.add_input("first_stage:wing_mac", 4.0, units="m")
+        self.add_input("first_stage:wing:root_chord", 5.0, units="m")
+        self.add_input("first_stage:wing:x_le_mac", 2.0, units="m")
+        self.add_input("first_stage:wing:mac", 4.0, units="m")
         add_case_input(self, "first_stage.fuselage.wing_position_to_base_m", 0.0,
                        desc="the case's wing reference point ahead of the fuselage base")
         for key, value in (("root_chord_m", 2.5), ("tip_chord_m", 1.0), ("span_m", 2.2), ("le_sweep_deg", 45.0),
@@ -228,14 +228,14 @@ class GeometryComp(om.ExplicitComponent):
     def _placement_dependencies(self) -> dict[str, list[str]]:
         """The wing's root trailing edge and the tail arm (Eq. 2.31)."""
         # wing placed by the case's point: the root TE itself, or the MAC quarter chord
-        wing = ["first_stage:wing_root_chord", "first_stage:wing_x_le_mac", "first_stage:wing_mac"]
+        wing = ["first_stage:wing:root_chord", "first_stage:wing:x_le_mac", "first_stage:wing:mac"]
         pos = "first_stage:fuselage:wing_position_to_base"
         mac_qc = self.options["wing_position_reference"] == "mac_quarter_chord"
         # Eq. 2.31 l_v: both quarter-chord points are placed from the fuselage base, so the
         # fuselage length cancels; with the MAC-quarter-chord rule the wing's point is the
         # case's position itself, so its chords and MAC cancel too
         return {"first_stage:fuselage:wing_root_te_to_base": [pos] + (wing if mac_qc else []),
-                "first_stage:vertical_tail_arm": [pos] + ([] if mac_qc else wing) + [
+                "first_stage:vertical_tail:arm": [pos] + ([] if mac_qc else wing) + [
                     "first_stage:vertical_tail:" + k
                     for k in ("root_chord", "tip_chord", "span", "le_sweep", "root_te_to_base")]}
 
@@ -265,7 +265,7 @@ class GeometryComp(om.ExplicitComponent):
         stations, area, perim = geo.body_distribution(out["length"], out["nose_length"], out["section_area"],
                                                       out["section_perimeter"], o["n_stations"], base_area, boattail)
         volume, wetted = geo.body_integrals(stations, area, perim)
-        wing = (x("first_stage:wing_root_chord"), x("first_stage:wing_x_le_mac"), x("first_stage:wing_mac"))
+        wing = (x("first_stage:wing:root_chord"), x("first_stage:wing:x_le_mac"), x("first_stage:wing:mac"))
         te_to_base = geo.wing_root_te_to_base(o["wing_position_reference"],
                                               x("first_stage:fuselage:wing_position_to_base"), *wing)
         vt = lambda k: x("first_stage:vertical_tail:" + k)  # noqa: E731
@@ -297,7 +297,7 @@ class GeometryComp(om.ExplicitComponent):
         if np.real(arm) <= 0.0:
             raise om.AnalysisError(f"geometry: vertical tail quarter-chord point is not aft of the wing's "
                                    f"(l_v = {np.real(arm):.3f} m); move the tail aft or the wing forward")
-        outputs["first_stage:vertical_tail_arm"] = arm
+        outputs["first_stage:vertical_tail:arm"] = arm
         outputs["first_stage:fuselage:wing_root_te_to_base"] = te_to_base
 
     def _check_placement(self, inputs, length: float, te_to_base: float, half_width: float) -> None:
@@ -308,7 +308,7 @@ class GeometryComp(om.ExplicitComponent):
         y, x_le, _c = planform_panel_stations(real(p + "root_chord"), real(p + "tip_chord"), real(p + "span"),
                                               np.radians(real(p + "le_sweep")))
         position = float(real("first_stage:fuselage:wing_position_to_base")[0])
-        root_chord = float(real("first_stage:wing_root_chord")[0])
+        root_chord = float(real("first_stage:wing:root_chord")[0])
         side_le = float(np.interp(min(half_width, y[-1]), y, x_le))  # aft of the theoretical root LE
         vt = lambda k: float(real("first_stage:vertical_tail:" + k)[0])  # noqa: E731
         parts = [wing_placement_part(self.options["wing_position_reference"], position,

@@ -167,10 +167,10 @@ class FirstStageMass(om.ExplicitComponent):
         self.add_input("first_stage:fuselage:equivalent_diameter", 2.4, units="m")
         for name, units in (("area", "m**2"), ("aspect_ratio", None), ("taper_ratio", None),
                             ("le_sweep", "rad"), ("thickness_to_chord", None)):
-            self.add_input(f"first_stage:wing_{name}", 1.0, units=units)
+            self.add_input(f"first_stage:wing:{name}", 1.0, units=units)
         for name, units in (("area", "m**2"), ("aspect_ratio", None), ("taper_ratio", None),
                             ("quarter_chord_sweep", "rad"), ("arm", "m")):
-            self.add_input(f"first_stage:vertical_tail_{name}", 1.0, units=units)
+            self.add_input(f"first_stage:vertical_tail:{name}", 1.0, units=units)
         add_case_input(self, "first_stage.vertical_tail.rudder_to_tail_area", 0.2, desc="S_r / S_v, Eq. 2.31")
         add_case_input(self, "first_stage.structure.ultimate_load_factor", 4.5)
         add_case_input(self, "first_stage.structure.dive_dynamic_pressure_kPa", 50e3, units="Pa")
@@ -188,12 +188,12 @@ class FirstStageMass(om.ExplicitComponent):
             "fuselage": ["first_stage:structure:dive_dynamic_pressure", w_to, "first_stage:fuselage:length",
                          "first_stage:fuselage:height"],
             # Eq. 2.29: W_TO, n_ult, t/c, LE sweep, taper, AR, S
-            "wing": [w_to, n_ult] + [f"first_stage:wing_{k}" for k in ("thickness_to_chord", "le_sweep",
+            "wing": [w_to, n_ult] + [f"first_stage:wing:{k}" for k in ("thickness_to_chord", "le_sweep",
                                                                        "taper_ratio", "aspect_ratio", "area")],
             # Eq. 2.31: W_TO, n_ult, S_v, M_max, S_r/S_v, l_v, AR_v, taper_v, c/4 sweep_v
             "vertical_tail": [w_to, n_ult, "first_stage:structure:max_mach_sea_level",
                               "first_stage:vertical_tail:rudder_to_tail_area"] + [
-                f"first_stage:vertical_tail_{k}" for k in ("area", "arm", "aspect_ratio", "taper_ratio",
+                f"first_stage:vertical_tail:{k}" for k in ("area", "arm", "aspect_ratio", "taper_ratio",
                                                            "quarter_chord_sweep")],
             "landing_gear": [w_to],  # Eq. 2.32
         })
@@ -205,12 +205,12 @@ class FirstStageMass(om.ExplicitComponent):
         try:
             rows, dry = phys.first_stage_breakdown(
                 takeoff_mass=v("vehicle:takeoff_mass"), upper_stage_mass=v("upper_stage:total_mass"),
-                wing={k: v(f"first_stage:wing_{k}") for k in ("area", "aspect_ratio", "taper_ratio", "le_sweep",
+                wing={k: v(f"first_stage:wing:{k}") for k in ("area", "aspect_ratio", "taper_ratio", "le_sweep",
                                                    "thickness_to_chord")},
-                vertical_tail={"area": v("first_stage:vertical_tail_area"), "aspect_ratio": v("first_stage:vertical_tail_aspect_ratio"),
-                               "taper_ratio": v("first_stage:vertical_tail_taper_ratio"),
-                               "quarter_chord_sweep": v("first_stage:vertical_tail_quarter_chord_sweep"),
-                               "tail_arm": v("first_stage:vertical_tail_arm"),
+                vertical_tail={"area": v("first_stage:vertical_tail:area"), "aspect_ratio": v("first_stage:vertical_tail:aspect_ratio"),
+                               "taper_ratio": v("first_stage:vertical_tail:taper_ratio"),
+                               "quarter_chord_sweep": v("first_stage:vertical_tail:quarter_chord_sweep"),
+                               "tail_arm": v("first_stage:vertical_tail:arm"),
                                "rudder_to_tail_area": v("first_stage:vertical_tail:rudder_to_tail_area"),
                                "count": self.options["vertical_tail_count"]},
                 fuselage_height=v("first_stage:fuselage:height"),

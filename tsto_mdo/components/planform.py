@@ -35,7 +35,7 @@ class PlanformComp(om.ExplicitComponent):
 
     Inputs are the case keys ``first_stage.wing.panels[i].*`` (arrays over the panels; span
     counts both halves) and ``first_stage.vertical_tail.*``; outputs
-    ``first_stage:wing_<property>`` and ``first_stage:vertical_tail_<property>``.
+    ``first_stage:wing:<property>`` and ``first_stage:vertical_tail:<property>``.
     Complex-step partials of the pairs the relations couple (:meth:`dependencies`).
     """
 
@@ -54,14 +54,14 @@ class PlanformComp(om.ExplicitComponent):
         for key, val in (("root_chord_m", 2.5), ("tip_chord_m", 1.0), ("span_m", 2.2), ("le_sweep_deg", 45.0)):
             add_case_input(self, "first_stage.vertical_tail." + key, val)
         for name, _attr, units, desc in WING_OUTPUTS:
-            self.add_output(f"first_stage:wing_{name}", 1.0, units=units, desc=desc)
+            self.add_output(f"first_stage:wing:{name}", 1.0, units=units, desc=desc)
         for name, units in TAIL_OUTPUTS:
-            self.add_output(f"first_stage:vertical_tail_{name}", 1.0, units=units)
+            self.add_output(f"first_stage:vertical_tail:{name}", 1.0, units=units)
         # declared pairs that are exactly zero at some designs: the area weights of the t/c
         # average when every panel has the same t/c (the weights sum to 1)
         self.conditional_partials = set()
         if self.options["n_panels"] > 1:
-            self.conditional_partials = {("first_stage:wing_thickness_to_chord", "first_stage:wing:panels:" + k)
+            self.conditional_partials = {("first_stage:wing:thickness_to_chord", "first_stage:wing:panels:" + k)
                                          for k in ("root_chord", "tip_chord", "span")}
         for of, wrt in self.dependencies().items():
             for name, cols in wrt:
@@ -102,8 +102,8 @@ class PlanformComp(om.ExplicitComponent):
             "quarter_chord_sweep": [vt + "root_chord", vt + "tip_chord", vt + "span", vt + "le_sweep"],
             "mac": [vt + "root_chord", vt + "tip_chord"],
         }
-        deps = {f"first_stage:wing_{k}": v for k, v in wing.items()}
-        deps.update({f"first_stage:vertical_tail_{k}": [(name, None) for name in v] for k, v in tail.items()})
+        deps = {f"first_stage:wing:{k}": v for k, v in wing.items()}
+        deps.update({f"first_stage:vertical_tail:{k}": [(name, None) for name in v] for k, v in tail.items()})
         return deps
 
     def compute(self, inputs, outputs):
@@ -114,10 +114,10 @@ class PlanformComp(om.ExplicitComponent):
                                 inputs["first_stage:wing:panels:le_sweep"] * (np.pi / 180.0), inputs["first_stage:wing:panels:thickness_to_chord"],
                                 inputs["first_stage:wing:panels:le_radius_to_chord"])
         for name, attr, _u, _d in WING_OUTPUTS:
-            outputs[f"first_stage:wing_{name}"] = getattr(p, attr)
+            outputs[f"first_stage:wing:{name}"] = getattr(p, attr)
         if np.real(inputs["first_stage:vertical_tail:root_chord"][0]) <= 0.0 or np.real(inputs["first_stage:vertical_tail:span"][0]) <= 0.0:
             raise om.AnalysisError("vertical tail root chord and span must be > 0")
         vt = vertical_tail_properties(inputs["first_stage:vertical_tail:root_chord"][0], inputs["first_stage:vertical_tail:tip_chord"][0],
                                       inputs["first_stage:vertical_tail:span"][0], inputs["first_stage:vertical_tail:le_sweep"][0] * (np.pi / 180.0))
         for name, _u in TAIL_OUTPUTS:
-            outputs[f"first_stage:vertical_tail_{name}"] = vt[name]
+            outputs[f"first_stage:vertical_tail:{name}"] = vt[name]

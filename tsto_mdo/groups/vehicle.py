@@ -11,7 +11,7 @@ set from the case by :func:`~tsto_mdo.components.case_io.set_case_input_defaults
 output the summary reports is named by its summary key (``first_stage.dry_mass_kg`` ->
 ``first_stage:dry_mass``, ``first_stage.mass_breakdown_kg.wing`` ->
 ``first_stage:mass_breakdown:wing``); intermediate outputs follow the same pattern
-(``first_stage:wing_mac``, ``first_stage:fuselage:nose_length``).
+(``first_stage:wing:mac``, ``first_stage:fuselage:nose_length``).
 """
 from __future__ import annotations
 
@@ -265,7 +265,7 @@ def first_stage_inputs_from_case(config: CaseConfig, **overrides) -> FirstStageI
     kw = dict(dry_mass=val("first_stage:dry_mass", "kg"),
               propellant_mass=val("first_stage:propellant_mass", "kg"),
               upper_stage_mass=val("upper_stage:total_mass", "kg"), thrust=thrust, aero=table,
-              nose_radius=val("first_stage:wing_le_radius", "m"), s_ref=table.s_ref,
+              nose_radius=val("first_stage:wing:le_radius", "m"), s_ref=table.s_ref,
               launch_elevation=config.mission.launch_site.elevation_m, settings=config.trajectory)
     kw.update(overrides)
     return FirstStageInputs(**kw)
