@@ -140,11 +140,11 @@ def test_baseline_fuselage_length_within_10pct_of_15_6_m(baseline):
 def test_baseline_fuselage_length_is_eq_2_15(baseline):
     _, prob = baseline
     g = lambda n: prob.get_val(n, units="m")[0]  # noqa: E731
-    parts = (g("first_stage:engine_length") + g("first_stage:oxidizer_tank_length")
+    parts = (g("first_stage:engine:length") + g("first_stage:oxidizer_tank_length")
              + g("first_stage:fuel_tank_length") + g("upper_stage:length") + 1.4 * 2.4)
     assert g("first_stage:fuselage:length") == pytest.approx(parts, rel=1e-12)
     assert g("upper_stage:length") == pytest.approx(
-        g("upper_stage:engine_length") + g("upper_stage:oxidizer_tank_length") + g("upper_stage:fuel_tank_length")
+        g("upper_stage:engine:length") + g("upper_stage:oxidizer_tank_length") + g("upper_stage:fuel_tank_length")
         + 0.97, rel=1e-12)
 
 

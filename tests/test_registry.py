@@ -154,6 +154,20 @@ def test_every_summary_entry_names_a_variable_of_the_model(guidance):
     assert not missing, missing
 
 
+def test_one_separator_between_object_levels():
+    """``:`` between object levels: no variable continues an object level with ``_``
+    (``first_stage:fuselage_length`` beside ``first_stage:fuselage:diameter`` was one object
+    spelt two ways)."""
+    from tsto_mdo.groups.mission import Mission
+    prob = om.Problem(model=Mission(config=load_case(ROOT / "cases" / "baseline.toml")), reports=False)
+    prob.setup(check=False)
+    variables = set(names.model_names(prob, "output")) | set(names.model_names(prob, "input"))
+    levels = {":".join(v.split(":")[:i]) for v in variables for i in range(1, v.count(":") + 1)}
+    assert {"first_stage:fuselage", "first_stage:wing", "first_stage:engine"} <= levels
+    mixed = sorted(v for v in variables for level in levels if v.startswith(level + "_"))
+    assert not mixed, mixed
+
+
 def test_report_labels_come_from_the_entries():
     from tsto_mdo.reporting.summary import STAGE_ROWS
     labels = {key: label for label, key in STAGE_ROWS}

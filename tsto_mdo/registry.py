@@ -208,7 +208,7 @@ def _stage_rows(st: str) -> list[tuple]:
         (f"{st}.isp_vac_s", "s", True, "specific impulse, vacuum"),
         (f"{st}.isp_sl_s", "s", first, "specific impulse, sea level"),
         (f"{st}.mass_flow_kg_s", "kg/s", False, "all engines"),
-        (f"{st}.engine_length_m", "m", False, "engine length", "Eq. 2.14"),
+        (f"{st}.engine_length_m", "m", False, "engine length", "Eq. 2.14", f"{st}:engine:length"),
     ]
 
 

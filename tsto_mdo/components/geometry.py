@@ -13,9 +13,10 @@ from .case_io import add_case_input, case_choices
 from .errors import VehicleAnalysisError
 
 STAGES = ("first_stage", "upper_stage")
-STAGE_OUTPUTS = (("fuel_volume", "m**3"), ("oxidizer_volume", "m**3"), ("fuel_tank_length", "m"),
-                 ("oxidizer_tank_length", "m"), ("fuel_tank_diameter", "m"), ("oxidizer_tank_diameter", "m"),
-                 ("engine_length", "m"))
+# each stage's outputs: variable name within the stage, key of tsto_mdo.physics.geometry's result, units
+STAGE_OUTPUTS = tuple((name.replace("engine_", "engine:"), name, units) for name, units in (
+    ("fuel_volume", "m**3"), ("oxidizer_volume", "m**3"), ("fuel_tank_length", "m"), ("oxidizer_tank_length", "m"),
+    ("fuel_tank_diameter", "m"), ("oxidizer_tank_diameter", "m"), ("engine_length", "m")))
 BODY_OUTPUTS = (("length", "m", "first-stage (fuselage) length l_st1"),
                 ("height", "m", "maximum fuselage height (h_f of Eq. 2.30)"),
                 ("equivalent_diameter", "m", "diameter of the circle of the maximum section area"),
@@ -106,7 +107,7 @@ class GeometryComp(om.ExplicitComponent):
             add_case_input(self, f"{st}.propellant_mass_kg", 1e4)
             add_case_input(self, f"{st}.engine.mixture_ratio", 3.0, desc="O/F by mass")
             self.add_input(f"{st}:thrust_vac", 1e5, units="N", desc="all engines")
-            for name, units in STAGE_OUTPUTS:
+            for name, _key, units in STAGE_OUTPUTS:
                 self.add_output(f"{st}:{name}", 1.0, units=units)
         self.add_output("upper_stage:length", 5.0, units="m", desc="Eq. 2.9")
         self.add_output("upper_stage:diameter", 2.0, units="m", desc="diameter its tanks are sized with")
@@ -177,7 +178,7 @@ class GeometryComp(om.ExplicitComponent):
                     deps[f"{st}:{tank}_tank_{dim}"] = prop[st] + diam[st]
                 branch |= {(f"{st}:{tank}_tank_length", w) for w in diam[st]}
                 branch |= {(f"{st}:{tank}_tank_diameter", w) for w in prop[st] + diam[st]}
-            deps[f"{st}:engine_length"] = [f"{st}:thrust_vac"]  # Eq. 2.14, thrust per engine
+            deps[f"{st}:engine:length"] = [f"{st}:thrust_vac"]  # Eq. 2.14, thrust per engine
         # Eq. 2.9: engine + tanks + payload
         deps["upper_stage:length"] = prop["upper_stage"] + d_us + ["upper_stage:thrust_vac",
                                                                    "upper_stage:payload_length"]
@@ -279,8 +280,8 @@ class GeometryComp(om.ExplicitComponent):
         except ValueError as exc:
             raise om.AnalysisError(f"geometry: {exc}") from None
         for st in STAGES:
-            for name, _u in STAGE_OUTPUTS:
-                outputs[f"{st}:{name}"] = out[st][name]
+            for name, key, _u in STAGE_OUTPUTS:
+                outputs[f"{st}:{name}"] = out[st][key]
         outputs["upper_stage:length"] = out["upper_stage"]["length"]
         own = self.options["upper_stage_diameter"]  # 0: the fuselage's
         outputs["upper_stage:diameter"] = own if own > 0.0 else inputs["first_stage:fuselage:diameter"]
