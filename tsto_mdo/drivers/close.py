@@ -40,6 +40,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..case import CaseConfig, CaseError, load_case, to_dict, with_overrides
+from ..registry import PROPELLANT_MASS_FRACTION
 
 # The upper-stage guidance `tsto close` flies unless told otherwise (None: the case's own).
 DEFAULT_GUIDANCE = "optimal"
@@ -99,7 +100,7 @@ def closure_config(config: CaseConfig, *, free_ascent: bool = False) -> CaseConf
         return config
     raw_opt = to_dict(config.optimize)
     raw_opt["design_variables"] = closure_design_variables(config, free_ascent=free_ascent)
-    raw_opt["objective"] = "upper_stage.propellant_mass_fraction"
+    raw_opt["objective"] = PROPELLANT_MASS_FRACTION
     # central differences: the event-driven trajectories are piecewise smooth, and a forward
     # step that crosses a segment change points the line search the wrong way (measured: the
     # guided baseline closes in 6 SLSQP iterations with central, wanders 40 with forward)

@@ -37,11 +37,11 @@ import numpy as np
 
 from .. import names
 from ..outdir import atomic_write_text
+from ..registry import DOWNRANGE_AT_LANDING, PROPELLANT_MASS_FRACTION, PROPELLANT_REMAINING
 
 THETA, M1, M2 = ("trajectory.staging_flight_path_angle_deg", "first_stage.propellant_mass_kg",
                  "upper_stage.propellant_mass_kg")
-DOWNRANGE, REMAINING = "return.downrange_at_landing_km", "upper_stage.propellant_remaining_kg"
-PMF = "upper_stage.propellant_mass_fraction"
+DOWNRANGE, REMAINING, PMF = DOWNRANGE_AT_LANDING, PROPELLANT_REMAINING, PROPELLANT_MASS_FRACTION
 ALGORITHM = "reduced-space Newton + Brent"  # the summary's optimization.algorithm
 # Accepted inner solution: 0 to 10 m short of the runway (the repeated-run scatter of one
 # design is ~1 m, tsto_mdo.drivers.optimize), 0 to 20 g of propellant left. Each costs at most

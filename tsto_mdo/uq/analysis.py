@@ -14,13 +14,12 @@ import math
 
 import numpy as np
 
+from ..registry import COAST_FLOOR_MARGIN, DOWNRANGE_AT_LANDING, PROPELLANT_REMAINING, REENTRY_FLOOR_MARGIN
 from ..reporting.mission_summary import constraint_table
 
 # Outputs of the study: summary key -> the side that fails (for the histograms' shading)
-UQ_OUTPUTS = {"return.downrange_at_landing_km": "above",
-              "upper_stage.propellant_remaining_kg": "below",
-              "upper_stage.coast_floor_margin_km": "below",
-              "return.reentry_floor_margin_km": "below"}
+UQ_OUTPUTS = {DOWNRANGE_AT_LANDING: "above", PROPELLANT_REMAINING: "below", COAST_FLOOR_MARGIN: "below",
+              REENTRY_FLOOR_MARGIN: "below"}
 
 
 def nested(flat: dict) -> dict:

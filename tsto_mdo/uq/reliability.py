@@ -27,15 +27,16 @@ import numpy as np
 from ..case import CaseConfig, load_case, with_overrides
 from ..drivers.doe_plan import DoeError
 from ..outdir import atomic_write_text
+from ..registry import DOWNRANGE_AT_LANDING, PROPELLANT_REMAINING, REQUIREMENTS
 from .analysis import UQ_OUTPUTS
 
 # the closure's margin constraints that are shifted: summary key -> the failing side of 0. Not
 # the coast floor: a self-steering upper stage holds its coast on the floor itself (margin 0
 # whenever it binds), and with the alpha steps a coast below the floor is an orbit not
 # reached, which fails the propellant row too (tsto_mdo.reporting.mission_summary)
-SHIFTABLE = {"return.downrange_at_landing_km": "above", "upper_stage.propellant_remaining_kg": "below"}
-# their refs (scales), as the closure's own (tsto_mdo.drivers.optimize.DEFAULT_CONSTRAINTS)
-REFS = {"return.downrange_at_landing_km": 10.0, "upper_stage.propellant_remaining_kg": 10.0}
+SHIFTABLE = {DOWNRANGE_AT_LANDING: "above", PROPELLANT_REMAINING: "below"}
+# their refs (scales), as the closure's own (tsto_mdo.registry.REQUIREMENTS)
+REFS = {key: REQUIREMENTS[key].ref for key in SHIFTABLE}
 VERIFY_SEED_OFFSET = 1_000_003  # the verification sample's seed: the study's + this
 
 
