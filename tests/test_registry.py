@@ -188,3 +188,14 @@ def test_the_aero_table_computes_exactly_the_registry_aero_keys():
     figures = table.summary_figures()
     assert {f"aero.{k}" for k in figures} == set(registry.summary_keys("aero"))
     assert figures["reference_area_m2"] == 50.0
+
+
+def test_the_optimisation_report_reads_the_case_objective():
+    """tsto optimize's report shows the case's objective, not the propellant fraction whatever
+    the objective (tsto_mdo/drivers/optimize.py, _summary_value)."""
+    import math
+    from tsto_mdo.drivers.optimize import _summary_value
+    summary = {"first_stage": {"total_mass_kg": 43210.0}, "upper_stage": {"propellant_mass_fraction": 0.9}}
+    assert _summary_value(summary, "first_stage.total_mass_kg") == 43210.0
+    assert _summary_value(summary, registry.PROPELLANT_MASS_FRACTION) == 0.9
+    assert math.isnan(_summary_value(summary, registry.DOWNRANGE_AT_LANDING))  # not computed

@@ -34,7 +34,16 @@ SUFFIXES = {
 }
 SHOWN_UNITS = {"m**2": "m2", "m**3": "m3", "kg/m**3": "kg/m3", "kW/m**2": "kW/m2"}  # as docs/ spell them
 _INDEX = re.compile(r"\[(\d+|i)\]")
-REQUIRED = "required"  # the default of a case key the file must give
+
+
+class _Required:
+    """The default of a case key the file must give."""
+
+    def __repr__(self) -> str:
+        return "REQUIRED"
+
+
+REQUIRED = _Required()
 
 
 @dataclass(frozen=True)
