@@ -6,6 +6,7 @@ docs/summary_json.md, which tests/test_docs.py checks against them.
 from tsto_mdo import registry
 
 CONTRACT_2 = registry.contract()
+VEHICLE_CONTRACT = registry.contract("vehicle")  # what `tsto vehicle` writes
 
 
 def _object(prefix: str) -> list[str]:

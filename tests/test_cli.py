@@ -10,15 +10,12 @@ import pytest
 
 from tsto_mdo.cli import main as cli_main
 
+sys.path.insert(0, str(Path(__file__).parent))
+from contract import VEHICLE_CONTRACT  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[1]
 BASELINE = ROOT / "cases" / "baseline.toml"
-VEHICLE_KEYS = {
-    "first_stage": ["total_mass_kg", "dry_mass_kg", "propellant_mass_kg", "propellant_mass_fraction",
-                    "thrust_vac_kN", "thrust_sl_kN", "isp_vac_s", "isp_sl_s", "fuselage_length_m",
-                    "wing_area_m2", "mass_breakdown_kg"],
-    "upper_stage": ["total_mass_kg", "dry_mass_kg", "propellant_mass_kg", "payload_mass_kg",
-                    "propellant_mass_fraction", "thrust_vac_kN", "isp_vac_s", "mass_breakdown_kg"],
-}
+VEHICLE_KEYS = VEHICLE_CONTRACT  # the contract keys `tsto vehicle` writes (tests/contract.py)
 
 
 def test_vehicle_command_writes_the_vehicle_keys(tmp_path, capsys):

@@ -342,11 +342,12 @@ def summary_keys(discipline: str | None = None) -> tuple[str, ...]:
     return tuple(q.key for q in SUMMARY if discipline in (None, q.discipline) and q not in STEERING_LAW)
 
 
-def contract() -> dict[str, list[str]]:
-    """Section -> its keys (objects by name) that every completed run summary has."""
+def contract(discipline: str | None = None) -> dict[str, list[str]]:
+    """Section -> its keys (objects by name) that every completed run summary has (those one
+    discipline computes)."""
     out: dict[str, list[str]] = {}
     for q in SUMMARY:
-        if q.contract:
+        if q.contract and discipline in (None, q.discipline):
             section, name = q.key.split(".")[:2]
             if name not in out.setdefault(section, []):
                 out[section].append(name)
