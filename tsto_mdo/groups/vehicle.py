@@ -28,7 +28,7 @@ from ..components.mass import FirstStageMass, TakeoffMass, UpperStageMass
 from ..components.planform import PlanformComp
 from ..components.propulsion import PropulsionComp
 from ..physics.geometry import body_shape
-from ..physics.mass import FIRST_STAGE_ROWS, UPPER_STAGE_ROWS
+from ..physics.mass import FIRST_STAGE_ROWS
 from ..physics.shapes import BodyShape
 from ..trajectory.first_stage import FirstStageInputs
 from ..trajectory.states import StageThrust

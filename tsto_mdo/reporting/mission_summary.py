@@ -10,9 +10,9 @@ from pathlib import Path
 
 from .. import names, registry
 from ..groups.mission import DISCIPLINES
+from ..groups.vehicle import vehicle_summary
 from ..registry import (COAST_FLOOR_MARGIN, DOWNRANGE_AT_LANDING, LIMITS, MAX_LOAD_FACTOR, PROPELLANT_REMAINING,
                         REENTRY_FLOOR_MARGIN, REQUIREMENTS)
-from ..groups.vehicle import VEHICLE_KEYS, vehicle_summary
 from .summary import format_stage_columns, format_table, vehicle_report
 
 
