@@ -24,6 +24,7 @@ from typing import Any, Iterator
 import numpy as np
 
 from . import registry
+from .registry import template  # noqa: F401  (a key path with its item index as [i])
 
 
 def _entry(key: str) -> registry.Quantity:
@@ -47,11 +48,6 @@ def item_index(key: str) -> int | None:
     """The list item a key path names (``panels[1]`` -> 1), None for a scalar key."""
     m = re.search(r"\[(\d+)\]", key)
     return int(m.group(1)) if m else None
-
-
-def template(key: str) -> str:
-    """A key path with its item index written ``[i]``: one template per variable."""
-    return re.sub(r"\[\d+\]", "[i]", key)
 
 
 def case_leaves(config: Any, prefix: str = "") -> Iterator[tuple[str, Any, dict, Any]]:

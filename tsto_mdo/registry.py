@@ -326,14 +326,19 @@ SUMMARY = _VEHICLE + _AERO + _FIRST_STAGE_FLIGHT + _UPPER_STAGE_FLIGHT + STEERIN
 ENTRIES: dict[str, Quantity] = {**_CASE_KEYS, **{q.key: q for q in SUMMARY}}
 
 
+def template(key: str) -> str:
+    """A key path with its item index written ``[i]``: one template per variable."""
+    return re.sub(r"\[\d+\]", "[i]", key)
+
+
 def lookup(key: str) -> Quantity:
     """The entry of a key path (an item index ``[2]`` is looked up as ``[i]``); KeyError if none."""
-    return ENTRIES[re.sub(r"\[\d+\]", "[i]", key)]
+    return ENTRIES[template(key)]
 
 
 def known(key: str) -> bool:
     """Whether ``key`` is a case or summary key path of the registry."""
-    return re.sub(r"\[\d+\]", "[i]", key) in ENTRIES
+    return template(key) in ENTRIES
 
 
 def summary_keys(discipline: str | None = None) -> tuple[str, ...]:
