@@ -29,7 +29,7 @@ import functools
 import numpy as np
 import openmdao.api as om
 
-from .. import names
+from .. import names, registry
 from ..aero.table import AeroTable
 from ..aero.tables import alpha_grid, mach_grids
 from ..case import CaseConfig, Trajectory, type_hints
@@ -48,8 +48,9 @@ _RETURN = {
     "effective_gliding_range_km": 100.0, "downrange_at_landing_km": 100.0, "returns_to_runway": 1.0,
     "landing_ground_run_m": 100.0, "takeoff_ground_run_m": 100.0,
 }
-_BUDGET = ("flight_velocity", "gravity_loss", "aerodynamic_loss", "pressure_loss", "other_loss",
-           "steering_loss", "total")
+# the ascent's delta-V budget (Eq. 3.15-3.19): the summary's first_stage.delta_v_m_s keys
+_BUDGET = tuple(k.rsplit(".", 1)[1] for k in registry.summary_keys("first_stage_trajectory")
+                if k.startswith("first_stage.delta_v_m_s."))
 # the staging state: summary key of ``staging`` -> (attribute of the result, its SI units,
 # starting value, ref); the summary reads it in the key's units
 _STAGING = {"time_s": ("time", "s", 160.0, 1.0), "altitude_km": ("altitude", "m", 1e5, 1e5),
