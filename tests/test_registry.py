@@ -93,6 +93,16 @@ def test_summary_keys_constraints_and_doe_columns_come_from_the_registry():
         r = registry.REQUIREMENTS[name]
         assert (lower, upper, ref) == (r.lower, r.upper, r.ref) and name in summary
     assert {key for key, _attr in registry.LIMITS} <= summary
+    # every constraint the optimizer is given: mission requirements, load cap, [limits]
+    from tsto_mdo.case import with_overrides
+    from tsto_mdo.drivers.optimize import constraint_specs
+    config = with_overrides(load_case(ROOT / "cases" / "baseline.toml"), {
+        "trajectory.reentry.max_load_factor": 4.0, "limits.max_heat_flux_kW_m2": 200.0,
+        "limits.runway_length_m": 3000.0, "upper_stage.guidance": "optimal", "upper_stage.steering": []})
+    specs = {name: (lo, up, ref) for name, lo, up, ref in constraint_specs(config)}
+    assert set(specs) <= summary
+    assert specs[registry.COAST_FLOOR_MARGIN] == (0.0, None, registry.REQUIREMENTS[registry.COAST_FLOOR_MARGIN].ref)
+    assert specs[registry.LANDING_GROUND_RUN] == (None, 3000.0, 3000.0)
 
 
 def test_constraint_rows_are_named_by_their_requirement():
