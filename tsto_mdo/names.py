@@ -18,12 +18,12 @@ from __future__ import annotations
 
 import dataclasses
 import re
-import typing
 from typing import Any, Iterator
 
 import numpy as np
 
 from . import registry
+from .case import type_hints
 from .registry import template  # noqa: F401  (a key path with its item index as [i])
 
 
@@ -53,7 +53,7 @@ def item_index(key: str) -> int | None:
 def case_leaves(config: Any, prefix: str = "") -> Iterator[tuple[str, Any, dict, Any]]:
     """(key path, value, field metadata, type hint) of every leaf key of a case config,
     list items (wing panels, steering steps) indexed ``[i]``."""
-    hints = typing.get_type_hints(type(config))
+    hints = type_hints(type(config))
     for f in dataclasses.fields(config):
         if f.metadata.get("internal"):
             continue

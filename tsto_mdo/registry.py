@@ -24,7 +24,7 @@ import typing
 from dataclasses import dataclass
 from typing import Any, Iterator
 
-from .case import CaseConfig
+from .case import CaseConfig, type_hints
 
 # OpenMDAO units -> the key suffix that spells them (docs/case_file.md, docs/summary_json.md)
 SUFFIXES = {
@@ -144,7 +144,7 @@ CASE_VARIABLES = {"first_stage.fuselage.length_m": "first_stage:fuselage:given_l
 
 def case_fields(cls: type, prefix: str = "") -> Iterator[tuple[str, dataclasses.Field, Any]]:
     """(key path, field, type hint) of every leaf key of the case schema class ``cls``."""
-    hints = typing.get_type_hints(cls)
+    hints = type_hints(cls)  # resolved once per class (tsto_mdo.case)
     for f in dataclasses.fields(cls):
         if f.metadata.get("internal"):
             continue

@@ -24,7 +24,7 @@ def _propulsion_kwargs(comp, inputs, st, diameter, length):
     kw.update(thrust_vac_per_engine=x("thrust_vac") / o["engine_count"], engine_count=o["engine_count"],
               chamber_pressure=x("engine:chamber_pressure"), fuel=o["fuel"], oxidizer=o["oxidizer"],
               tank_pressure=x("tanks:tank_pressure"), pressurant_gas=o["pressurant_gas"],
-              pressurant_temperature=x("tanks:pressurant_temperature_K"),
+              pressurant_temperature=x("tanks:pressurant_temperature"),
               pressurant_pressure=x("tanks:pressurant_pressure"), diameter=diameter, length=length)
     return kw
 
@@ -51,7 +51,7 @@ def _propulsion_dependencies(comp, st, diameter, length):
     the dry-mass factor; a row that is identically zero (no insulation) has none."""
     o = comp.options
     thrust, pc = f"{st}:thrust_vac", f"{st}:engine:chamber_pressure"
-    pressurant = [f"{st}:tanks:{k}" for k in ("tank_pressure", "pressurant_temperature_K", "pressurant_pressure")]
+    pressurant = [f"{st}:tanks:{k}" for k in ("tank_pressure", "pressurant_temperature", "pressurant_pressure")]
     insulation = []  # Eq. 2.20: pi D L + pi D^2 of each insulated tank
     for tank, propellant in (("fuel", o["fuel"]), ("oxidizer", o["oxidizer"])):
         if phys.INSULATION_COEFFICIENTS.get(propellant, 0.0) != 0.0:
@@ -91,7 +91,7 @@ def _add_propulsion_inputs(comp, st):
     comp.add_input(f"{st}:thrust_vac", 1e5, units="N", desc="all engines")
     add_case_input(comp, f"{st}.engine.chamber_pressure_MPa", 7e6, units="Pa")
     add_case_input(comp, f"{st}.tanks.tank_pressure_MPa", 0.3e6, units="Pa", desc="Eq. 2.22")
-    add_case_input(comp, f"{st}.tanks.pressurant_temperature_K", 300.0, units="K", desc="Eq. 2.22-2.23")
+    add_case_input(comp, f"{st}.tanks.pressurant_temperature_K", 300.0, desc="Eq. 2.22-2.23")
     add_case_input(comp, f"{st}.tanks.pressurant_pressure_MPa", 20e6, units="Pa", desc="storage, Eq. 2.22-2.23")
     for name, units in _TANK_INPUTS:
         comp.add_input(f"{st}:{name}", 1.0, units=units)
