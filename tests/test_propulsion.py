@@ -228,7 +228,8 @@ def _problem(engine):
                           promotes=["*"])
     p.setup(force_alloc_complex=True)
     for key in ("mixture_ratio", "chamber_pressure_MPa", "mass_flow_kg_s", "exit_diameter_m", "thrust_quality_factor"):
-        p.set_val(names.variable("first_stage.engine." + key), getattr(engine, key), units=names.units(key))
+        path = "first_stage.engine." + key
+        p.set_val(names.variable(path), getattr(engine, key), units=names.units(path))
     return p
 
 
