@@ -62,9 +62,14 @@ CONTEXT = {
     "solver.mission_loop.max_iterations": {"solver.size_to_orbit": True},
     "solver.mission_loop.rtol": {"solver.size_to_orbit": True},
 }
+# Keys whose perturbed value is only valid with another key changed with it: twin fins
+# (count 2) cannot both stand on the centreline uncanted (the lattice refuses coincident fins)
+COUPLED = {"first_stage.vertical_tail.count": {"first_stage.vertical_tail.lateral_position_m": 1.0}}
 # Perturbations the generic rule (x 1.1, or the other choice) would not make meaningful
 PERTURB = {
-    "solver.mission_loop.rtol": 1e-2,  # a loose tolerance stops the balance's Newton earlier
+    # a loose tolerance stops the balance's Newton after one step (its first step cuts the
+    # baseline's residual to 0.0100 of the start, and the 1e-3 kg absolute tolerance ends the next)
+    "solver.mission_loop.rtol": 0.05,
     "solver.mission_loop.max_iterations": 1,
     "solver.mass_loop.rtol": 1e-3,  # the mass loop stops earlier
     "solver.mass_loop.max_iterations": 2,
@@ -176,6 +181,7 @@ def test_the_spared_keys_exist():
     paths = {p for p, *_ in _leaves(load_case(BASELINE))}
     assert set(NOT_MODEL_INPUTS) <= paths
     assert set(PERTURB) <= paths
+    assert set(COUPLED) | {k for extra in COUPLED.values() for k in extra} <= paths
     assert all(any(p.startswith(s) for p in paths) for s in DRIVER_SECTIONS)
 
 
@@ -194,7 +200,7 @@ def test_every_case_key_changes_the_model():
         if key not in reference:
             reference[key] = _figures(with_overrides(base_config, context))
         try:
-            changed = with_overrides(base_config, {**context, path: new})
+            changed = with_overrides(base_config, {**context, **COUPLED.get(path, {}), path: new})
         except CaseError as exc:  # refused with a clear error: the other alternative
             assert path in str(exc), (path, str(exc))
             continue

@@ -586,7 +586,10 @@ class MissionLoop:
     """Nonlinear solver of the mission, present when size_to_orbit (Newton) or
     couple_dive_pressure (NonlinearBlockGS) closes a loop round the disciplines."""
     max_iterations: int = spec(30, lo=1, hi=500)
-    rtol: float = spec(1e-6, lo=1e-12, hi=1e-2)
+    # relative to the first residual; Newton also stops at an absolute 1e-3 kg of the balance,
+    # so rtol decides only above about 1e-3 kg / that residual (3e-4 on the baseline): a loose
+    # rtol (up to 0.1) is the quick-study setting
+    rtol: float = spec(1e-6, lo=1e-12, hi=0.1)
 
 
 @section
