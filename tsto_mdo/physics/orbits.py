@@ -27,6 +27,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba.extending import register_jitable
 
 from ..constants import G0, J2_EARTH, MU_EARTH, OMEGA_EARTH, OMEGA_SSO, R_EARTH
 
@@ -189,6 +190,7 @@ def apsides_scalar(r: float, v: float, gamma: float, mu: float = MU_EQ314) -> tu
     return (p / (1.0 - e) if e < 1.0 else math.inf), p / (1.0 + e)
 
 
+@register_jitable  # compiled into the upper-stage flight kernel too
 def apsis_crossing(r: float, v: float, gamma: float, r_target: float, mu: float = MU_EQ314) -> float:
     """F = (2 eps r_t^2 + 2 mu r_t - h^2) / (mu r_t): >= 0 iff r_t lies between perigee and apogee.
 

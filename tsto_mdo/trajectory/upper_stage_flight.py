@@ -67,17 +67,14 @@ functions of :mod:`tsto_mdo.trajectory.losses`.
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
 from openmdao.api import AnalysisError
-from scipy.integrate import solve_ivp
 
 from ..constants import G0, R_EARTH
-from ..environment.gravity import gravity_scalar
 from ..physics.checks import require_positive
 from ..physics.orbits import (
     MU_EQ314,
@@ -90,14 +87,14 @@ from ..physics.orbits import (
     velocity_triangle,
     yaw_loss_estimate,
 )
+from . import upper_stage_kernel as usk
 from .history import History
 from .losses import (
     DeltaVBudget,
-    gravity_loss_rate,
-    steering_loss_rate,
     tsiolkovsky_delta_v,
 )
 from .states import StageThrust, StagingState
+from .upper_stage_equations import SIN_HOLD_MAX, hold_alpha  # noqa: F401  (SIN_HOLD_MAX re-exported)
 
 # Integration tolerances: tight, so that event times and hence the propellant remaining
 # are smooth to ~1e-9 relative, which finite-difference partials need.
@@ -106,7 +103,6 @@ ATOL = np.array([1e-4, 1e-13, 1e-7, 1e-12, 1e-7, 1e-7, 1e-7, 1e-7])
 MASS_FLOOR_FRACTION = 0.1  # virtual propellant may burn the mass down to this x (dry + payload)
 HISTORY_DT = 2.0  # history sample spacing [s]
 HOLD = object()  # burn-2 steering marker: alpha that holds gamma (constant-altitude burn)
-SIN_HOLD_MAX = math.sin(math.radians(60.0))  # steering limit of the hold [-]
 ORBIT_TOLERANCE = 5e3  # apogee and perigee within this of the target count as reached [m]
 GUIDANCE_MODES = ("steps", "optimal", "dymos")
 
@@ -169,7 +165,7 @@ class UpperStageInputs:
 
     @classmethod
     def from_case(cls, config, staging: StagingState, thrust: StageThrust, dry_mass: float,
-                  propellant_mass: float | None = None) -> "UpperStageInputs":
+                  propellant_mass: float | None = None) -> UpperStageInputs:
         """Inputs from a case config plus the vehicle-model figures (dry mass, thrust)."""
         mission, upper = config.mission, config.upper_stage
         return cls(dry_mass=dry_mass,
@@ -247,7 +243,7 @@ class UpperStageResult:
 
 
 class _Flight:
-    """One flight: right-hand sides, events, segment bookkeeping."""
+    """One flight: the compiled segments (upper_stage_kernel), events, bookkeeping."""
 
     def __init__(self, thrust_vac, mass_flow, r_target, m_burnout, keep_history, t_offset, heading):
         self.thrust_vac, self.mass_flow = thrust_vac, mass_flow
@@ -255,93 +251,97 @@ class _Flight:
         self.m_floor = MASS_FLOOR_FRACTION * m_burnout
         self.keep_history, self.t_offset, self.heading = keep_history, t_offset, heading
         self.nfev = 0
-        self.burnout = None  # (t, y) where the real propellant ran out
+        self.burnout = None  # the state where the real propellant ran out
         self.history = History() if keep_history else None
 
-    # state y = [r, theta, V, gamma, m, gravity loss, steering loss, ideal dV]
     def hold_alpha(self, y):
-        """Burn-2 alpha holding gamma (rhs of the gamma equation = 0): sin a = m (g - V^2/r) cos(gamma) / T."""
-        r, v, gam, m = y[0], y[2], y[3], y[4]
-        s = m * (gravity_scalar(r - R_EARTH) - v * v / r) * math.cos(gam) / self.thrust_vac
-        return math.asin(max(-SIN_HOLD_MAX, min(SIN_HOLD_MAX, s)))
+        """Burn-2 alpha holding gamma (upper_stage_equations.hold_alpha)."""
+        return hold_alpha(y[0], y[2], y[3], y[4], self.thrust_vac)
 
-    def rhs(self, alpha, thrust):
-        """f(t, y) of the equations of motion with alpha a constant, HOLD or a law alpha(t, y)."""
+    def parameters(self, alpha, thrust) -> np.ndarray:
+        """The kernel's segment parameters of a steering: a constant alpha, HOLD or a
+        linear-tangent law (an object with pitch0, pitch1, range_angle0)."""
+        par = np.zeros(usk.N_PAR)
+        par[usk.P_THRUST], par[usk.P_MDOT] = thrust, self.mass_flow
         if alpha is HOLD:
-            def f_hold(t, y):
-                a = self.hold_alpha(y)
-                return self.derivatives(y, a, math.cos(a), math.sin(a), thrust)
-            return f_hold
-        if callable(alpha):  # a steering law alpha(t, y) (guidance = "optimal")
-            def f_law(t, y):
-                a = alpha(t, y)
-                return self.derivatives(y, a, math.cos(a), math.sin(a), thrust)
-            return f_law
-        ca, sa = math.cos(alpha), math.sin(alpha)
+            par[usk.P_MODE] = usk.MODE_HOLD
+        elif callable(alpha):
+            if not all(hasattr(alpha, a) for a in ("pitch0", "pitch1", "range_angle0")):
+                raise TypeError(f"steering law {alpha!r}: the flight flies the linear-tangent law "
+                                "(upper_stage_guidance.LinearTangentSteering) only")
+            par[usk.P_MODE] = usk.MODE_LAW
+            par[usk.P_PITCH0], par[usk.P_PITCH1], par[usk.P_THETA0] = alpha.pitch0, alpha.pitch1, alpha.range_angle0
+        else:
+            par[usk.P_MODE], par[usk.P_ALPHA] = usk.MODE_CONST, alpha
+        return par
 
-        def f(t, y):
-            return self.derivatives(y, alpha, ca, sa, thrust)
-        return f
+    def integrate(self, label, alpha, thrust, t0, y0, t_max, events) -> Segment:
+        """One segment to its first terminal event (``events``: rows of the kernel's event
+        table, :func:`_event`)."""
+        status, t, y, count, t_ev, y_ev, steps, nfev = usk.fly_segment(
+            self.parameters(alpha, thrust), float(t0), np.asarray(y0, float), float(t_max), RTOL, ATOL,
+            np.array(events, float), self.keep_history)
+        self.nfev += int(nfev)
+        if status == usk.ST_STEP_TOO_SMALL:
+            raise AnalysisError(f"upper stage: integration failed during {label}: the required step "
+                                "size is less than the spacing between numbers")
+        if status == usk.ST_ROOT:
+            raise AnalysisError(f"upper stage: an event of {label} could not be located")
+        if self.keep_history and t > t0:
+            self._record(label, alpha, thrust, t0, t, steps)
+        return Segment(float(t), y, count, t_ev, y_ev)
 
-    def derivatives(self, y, alpha, ca, sa, thrust):
-        """dy/dt (Eq. 3.24-3.25 with the centripetal term, module docstring; losses Eq. 3.16-3.18)."""
-        self.nfev += 1
-        r, _, v, gam, m = y[0], y[1], y[2], y[3], y[4]
-        g = gravity_scalar(r - R_EARTH)
-        a_t = thrust / m
-        sg, cg = math.sin(gam), math.cos(gam)
-        return (v * sg, v * cg / r, a_t * ca - g * sg,
-                a_t * sa / v - (g / v - v / r) * cg, -self.mass_flow if thrust else 0.0,
-                gravity_loss_rate(g, gam), steering_loss_rate(thrust, alpha, m), a_t)
-
-    def integrate(self, label, alpha, thrust, t0, y0, t_max, events):
-        sol = solve_ivp(self.rhs(alpha, thrust), (t0, t_max), y0, method="DOP853", rtol=RTOL,
-                        atol=ATOL, events=events, dense_output=self.keep_history)
-        if sol.status == -1:
-            raise AnalysisError(f"upper stage: integration failed during {label}: {sol.message}")
-        if self.keep_history and sol.t[-1] > t0:
-            n = max(2, int(math.ceil((sol.t[-1] - t0) / HISTORY_DT)) + 1)
-            tt = np.linspace(t0, sol.t[-1], n)
-            yy = sol.sol(tt)
-            zero = np.zeros(n)
-            if alpha is HOLD:
-                alphas = np.array([self.hold_alpha(yy[:, k]) for k in range(n)])
-            elif callable(alpha):
-                alphas = np.array([alpha(tt[k], yy[:, k]) for k in range(n)])
-            else:
-                alphas = np.full(n, alpha)
-            self.history.append(label, time=tt + self.t_offset, altitude=yy[0] - R_EARTH,
-                                velocity=yy[2], gamma=yy[3], downrange=R_EARTH * yy[1], mass=yy[4],
-                                alpha=alphas, mach=zero, dynamic_pressure=zero,
-                                load_factor=np.full(n, thrust) / (yy[4] * G0), heat_flux=zero,
-                                heading=np.full(n, self.heading), thrust=np.full(n, thrust))
-        return sol
+    def _record(self, label, alpha, thrust, t0, t1, steps):
+        """History samples every HISTORY_DT of the segment, on the steps' interpolants."""
+        n = max(2, int(math.ceil((t1 - t0) / HISTORY_DT)) + 1)
+        tt = np.linspace(t0, t1, n)
+        yy = usk.history_states(steps, tt)
+        zero = np.zeros(n)
+        if alpha is HOLD:
+            alphas = np.array([self.hold_alpha(yy[:, k]) for k in range(n)])
+        elif callable(alpha):
+            alphas = np.array([alpha(tt[k], yy[:, k]) for k in range(n)])
+        else:
+            alphas = np.full(n, alpha)
+        self.history.append(label, time=tt + self.t_offset, altitude=yy[0] - R_EARTH,
+                            velocity=yy[2], gamma=yy[3], downrange=R_EARTH * yy[1], mass=yy[4],
+                            alpha=alphas, mach=zero, dynamic_pressure=zero,
+                            load_factor=np.full(n, thrust) / (yy[4] * G0), heat_flux=zero,
+                            heading=np.full(n, self.heading), thrust=np.full(n, thrust))
 
     def burn_events(self):
-        def ground(t, y):
-            return y[0] - R_EARTH
-        ground.terminal, ground.direction = True, -1
+        """Ground and mass floor (terminal), real burnout (recorded only)."""
+        return [_event(usk.EV_STATE, 0, R_EARTH, -1, True), _event(usk.EV_STATE, 4, self.m_floor, -1, True),
+                _event(usk.EV_STATE, 4, self.m_burnout, -1, False)]
 
-        def floor(t, y):
-            return y[4] - self.m_floor
-        floor.terminal, floor.direction = True, -1
-
-        def burnout(t, y):
-            return y[4] - self.m_burnout
-        burnout.terminal, burnout.direction = False, -1
-        return [ground, floor, burnout]
-
-    def check_burn(self, sol, label):
-        ground, floor, burnout = sol.t_events[-3:]
-        if burnout.size and self.burnout is None:
-            self.burnout = sol.y_events[-1][0]
-        if ground.size:
-            raise AnalysisError(f"upper stage hits the ground during {label} (t = {ground[0]:.1f} s "
+    def check_burn(self, seg, label):
+        if seg.count[-1] and self.burnout is None:
+            self.burnout = seg.y_events[-1]
+        if seg.count[-3]:
+            raise AnalysisError(f"upper stage hits the ground during {label} (t = {seg.t_events[-3]:.1f} s "
                                 "after staging): the staging state cannot be flown")
-        if floor.size:
+        if seg.count[-2]:
             raise AnalysisError(
                 f"upper stage: time cap during {label}: virtual propellant burned down to "
                 f"{MASS_FLOOR_FRACTION:.0%} of dry + payload mass without reaching the orbit")
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A flown segment: its end, and per event its count and first occurrence."""
+    t: float
+    y: np.ndarray
+    count: np.ndarray
+    t_events: np.ndarray
+    y_events: np.ndarray
+
+    def hit(self, k: int) -> bool:
+        return bool(self.count[k])
+
+
+def _event(kind, index, value, direction, terminal) -> tuple:
+    """A row of the kernel's event table (upper_stage_kernel: E_KIND ... E_TERMINAL)."""
+    return (kind, index, value, direction, 1.0 if terminal else 0.0)
 
 
 GAMMA_END_TOL = 1e-9  # a step starting this close to its end angle [rad] is skipped
@@ -351,18 +351,12 @@ def _gamma_event(gamma_end, gamma_start):
     """Terminal event: the flight-path angle reaches ``gamma_end`` from the side it
     started on (``gamma_start``), so a step starting just past the angle does not end on
     rounding; the caller skips a step that starts at its end angle."""
-    def gamma_cross(t, y):
-        return y[3] - gamma_end
-    gamma_cross.terminal = True
-    gamma_cross.direction = -1 if gamma_start > gamma_end else 1
-    return gamma_cross
+    return _event(usk.EV_STATE, 3, gamma_end, -1 if gamma_start > gamma_end else 1, True)
 
 
 def _apogee_event(r_t):
-    def apogee(t, y):
-        return apsis_crossing(y[0], y[2], y[3], r_t, MU_EQ314)
-    apogee.terminal, apogee.direction = True, 1
-    return apogee
+    """Terminal event: the osculating apogee reaches r_t (physics.orbits.apsis_crossing)."""
+    return _event(usk.EV_APSIS, 0, r_t, 1, True)
 
 
 def inertial_staging(inputs: UpperStageInputs):
@@ -395,9 +389,9 @@ def fly_from_state(state: InPlaneState, m0: float, m_burnout: float, thrust: Sta
     are offset by ``t_offset``. :func:`simulate_upper_stage` calls it after the Fig. 3.7
     conversion. Raises AnalysisError for states that cannot be flown.
 
-    ``steering_law`` (instead of the steps): a callable alpha(t, y) [rad] of the time since
-    staging and the state vector, flown over the whole of burn 1 (guidance "optimal", see
-    :mod:`tsto_mdo.trajectory.upper_stage_guidance`). ``floor_is_error = False``: a coast
+    ``steering_law`` (instead of the steps): a linear-tangent law alpha(t, y) [rad]
+    (:class:`~tsto_mdo.trajectory.upper_stage_guidance.LinearTangentSteering`), flown over
+    the whole of burn 1 (guidance "optimal"). ``floor_is_error = False``: a coast
     below ``coast_floor_altitude`` is flown on (the result's ``coast_floor_margin`` is then
     negative) instead of raising; hitting the ground still raises.
     """
@@ -408,13 +402,16 @@ def fly_from_state(state: InPlaneState, m0: float, m_burnout: float, thrust: Sta
                             "is below the ground (must be >= 0)")
     y = np.array([state.radius, state.range_angle, state.velocity, state.flight_path_angle,
                   m0, 0.0, 0.0, 0.0])
-    T = thrust.thrust_vac
-    t = 0.0
-    t_cap = (m0 - fl.m_floor) / thrust.mass_flow  # powered time available incl. virtual propellant
+    steps = _burn1_steps(steering_aoa, steering_duration, steering_end_gamma, steering_law)
+    t_burn1, y = _burn1(fl, y, steps, m0, orbit_altitude)
+    times, t, y = _coast(fl, t_burn1, y, coast_floor_altitude, floor_is_error)
+    t, y = _burn2(fl, t, y, orbit_altitude)
+    times.update(burn1=t_burn1, burn2=t - t_burn1 - times["coast"])
+    return _result(y, times, fl, state, thrust, m0, m_burnout, inclination, triangle, t_offset)
 
-    # ---- burn 1: steering steps, then alpha = 0, until the apogee reaches the target
-    apogee = _apogee_event(r_t)
-    done = apsis_crossing(y[0], y[2], y[3], r_t) >= 0.0  # already on an orbit reaching the target
+
+def _burn1_steps(steering_aoa, steering_duration, steering_end_gamma, steering_law) -> list:
+    """Burn 1's (alpha or law, duration, end angle) segments: the steps then alpha = 0, or the law."""
     ends = tuple(steering_end_gamma) or (math.nan,) * len(steering_aoa)
     if not len(steering_aoa) == len(steering_duration) == len(ends):
         raise ValueError(f"steering: {len(steering_aoa)} angles, {len(steering_duration)} durations "
@@ -423,39 +420,38 @@ def fly_from_state(state: InPlaneState, m0: float, m_burnout: float, thrust: Sta
     if steering_law is not None:
         if steps:
             raise ValueError("steering: give either steps or a steering law, not both")
-        steps.append((steering_law, math.inf, math.nan))
-    else:
-        steps.append((0.0, math.inf, math.nan))
+        return [(steering_law, math.inf, math.nan)]
+    return steps + [(0.0, math.inf, math.nan)]
+
+
+def _burn1(fl: _Flight, y, steps, m0: float, orbit_altitude: float):
+    """Burn 1 until the osculating apogee reaches the target: (its end time, state)."""
+    t, r_t = 0.0, fl.r_target
+    t_cap = (m0 - fl.m_floor) / fl.mass_flow  # powered time available incl. virtual propellant
+    done = apsis_crossing(y[0], y[2], y[3], r_t) >= 0.0  # already on an orbit reaching the target
     for alpha, dur, gamma_end in steps:
         if done:
             break
         ends_on_gamma = not math.isnan(gamma_end)
         if ends_on_gamma and abs(y[3] - gamma_end) < GAMMA_END_TOL:
             continue  # already at the step's end angle: nothing to fly
-        t_end = min(t + dur, t_cap)
-        events = [apogee] + ([_gamma_event(gamma_end, y[3])] if ends_on_gamma else [])
-        sol = fl.integrate("burn 1", alpha, T, t, y, t_end, events + fl.burn_events())
-        fl.check_burn(sol, "burn 1")
-        t, y = sol.t[-1], sol.y[:, -1]
-        done = sol.t_events[0].size > 0
+        events = [_apogee_event(r_t)] + ([_gamma_event(gamma_end, y[3])] if ends_on_gamma else [])
+        seg = fl.integrate("burn 1", alpha, fl.thrust_vac, t, y, min(t + dur, t_cap), events + fl.burn_events())
+        fl.check_burn(seg, "burn 1")
+        t, y, done = seg.t, seg.y, seg.hit(0)
         if not done and t >= t_cap:
             raise AnalysisError("upper stage: time cap during burn 1: the apogee never reached "
                                 f"{orbit_altitude / 1e3:.0f} km, even on virtual propellant")
-    t_burn1 = t
+    return t, y
 
-    # ---- coast to apogee
-    def coast_apogee(t_, y_):
-        return y_[3]
-    coast_apogee.terminal, coast_apogee.direction = True, -1
 
-    def coast_floor(t_, y_):
-        return y_[0] - (R_EARTH + coast_floor_altitude)
-    coast_floor.terminal, coast_floor.direction = True, -1
-    if not floor_is_error:
-        # fly on below the floor, even through the ground (a point-mass Kepler arc, like
-        # the virtual propellant): the margin, negative, is then smooth in the inputs
-        coast_floor.terminal = False
-    elif y[0] < R_EARTH + coast_floor_altitude:
+def _coast(fl: _Flight, t, y, coast_floor_altitude: float, floor_is_error: bool):
+    """Coast to apogee: (the times and margins of the result, end time, end state)."""
+    r_floor = R_EARTH + coast_floor_altitude
+    # not floor_is_error: fly on below the floor, even through the ground (a point-mass
+    # Kepler arc, like the virtual propellant): the margin, negative, is then smooth
+    events = [_event(usk.EV_STATE, 3, 0.0, -1, True), _event(usk.EV_STATE, 0, r_floor, -1, floor_is_error)]
+    if floor_is_error and y[0] < r_floor:
         raise AnalysisError(f"upper stage: burn 1 ends at {(y[0] - R_EARTH) / 1e3:.1f} km, below the "
                             f"{coast_floor_altitude / 1e3:.0f} km floor of the coast")
     # lowest radius of the coast, continuous in the inputs (the optimizer keeps it above the
@@ -464,38 +460,32 @@ def fly_from_state(state: InPlaneState, m0: float, m_burnout: float, thrust: Sta
     gamma_cutoff = float(y[3])  # >= 0: the coast climbs straight to apogee and cannot fail
     a_orbit = 1.0 / (2.0 / y[0] - y[2] ** 2 / MU_EQ314)
     period = 2.0 * math.pi * math.sqrt(max(a_orbit, y[0]) ** 3 / MU_EQ314)
-    sol = fl.integrate("coast", 0.0, 0.0, t, y, t + 1.05 * period, [coast_apogee, coast_floor])
-    if sol.t_events[1].size and floor_is_error:
+    seg = fl.integrate("coast", 0.0, 0.0, t, y, t + 1.05 * period, events)
+    if seg.hit(1) and floor_is_error:
         raise AnalysisError(f"upper stage falls back below {coast_floor_altitude / 1e3:.0f} km "
                             "during the coast to apogee")
-    if not sol.t_events[0].size:
+    if not seg.hit(0):
         raise AnalysisError("upper stage: time cap: no apogee found within one orbit of coasting")
-    coast_speed_loss = y[2] - sol.y[2, -1]
-    t, y = sol.t[-1], sol.y[:, -1]
-    t_coast = t - t_burn1
+    times = {"coast": seg.t - t, "coast_speed_loss": y[2] - seg.y[2], "min_altitude": r_min - R_EARTH,
+             "cutoff_flight_path_angle": gamma_cutoff, "coast_floor_margin": r_min - r_floor}
+    return times, seg.t, seg.y
 
-    # ---- burn 2 at constant altitude (alpha holds gamma = 0) until the orbit has the
-    # energy of the circular target orbit: at r = r_t, gamma = 0 that is V = circular,
-    # i.e. perigee = apogee = target. (With alpha = 0 a long burn 2 sinks below r_t, after
-    # which the perigee, never above the current radius, cannot reach r_t.)
-    eps_target = -MU_EQ314 / (2.0 * r_t)
 
-    def circular(t_, y_):
-        return (0.5 * y_[2] * y_[2] - MU_EQ314 / y_[0] - eps_target) / abs(eps_target)
-    circular.terminal, circular.direction = True, 1
-    t_cap2 = t + (y[4] - fl.m_floor) / thrust.mass_flow
-    if circular(t, y) < 0.0:
-        sol = fl.integrate("burn 2", HOLD, T, t, y, t_cap2, [circular] + fl.burn_events())
-        fl.check_burn(sol, "burn 2")
-        if not sol.t_events[0].size:
-            raise AnalysisError("upper stage: time cap during burn 2: the orbit energy never reached "
-                                f"that of the {orbit_altitude / 1e3:.0f} km circular orbit")
-        t, y = sol.t[-1], sol.y[:, -1]
-    times = {"burn1": t_burn1, "coast": t_coast, "burn2": t - t_burn1 - t_coast,
-             "coast_speed_loss": coast_speed_loss, "min_altitude": r_min - R_EARTH,
-             "cutoff_flight_path_angle": gamma_cutoff,
-             "coast_floor_margin": r_min - (R_EARTH + coast_floor_altitude)}
-    return _result(y, times, fl, state, thrust, m0, m_burnout, inclination, triangle, t_offset)
+def _burn2(fl: _Flight, t, y, orbit_altitude: float):
+    """Burn 2 at constant altitude (alpha holds gamma = 0) until the orbit has the energy of
+    the circular target orbit: at r = r_t, gamma = 0 that is V = circular, i.e. perigee =
+    apogee = target. (With alpha = 0 a long burn 2 sinks below r_t, after which the
+    perigee, never above the current radius, cannot reach r_t.) Returns (end time, state)."""
+    circular = _event(usk.EV_ENERGY, 0, -MU_EQ314 / (2.0 * fl.r_target), 1, True)
+    if usk.event_value(np.array([circular], float), 0, np.asarray(y, float)) >= 0.0:
+        return t, y
+    t_cap2 = t + (y[4] - fl.m_floor) / fl.mass_flow
+    seg = fl.integrate("burn 2", HOLD, fl.thrust_vac, t, y, t_cap2, [circular] + fl.burn_events())
+    fl.check_burn(seg, "burn 2")
+    if not seg.hit(0):
+        raise AnalysisError("upper stage: time cap during burn 2: the orbit energy never reached "
+                            f"that of the {orbit_altitude / 1e3:.0f} km circular orbit")
+    return seg.t, seg.y
 
 
 def _result(y, times, fl, state0, thrust, m0, m_burnout, inclination, tri, t_offset) -> UpperStageResult:

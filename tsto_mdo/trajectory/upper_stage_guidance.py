@@ -82,7 +82,10 @@ import numpy as np
 from openmdao.api import AnalysisError
 from scipy.optimize import minimize
 
-T_PITCH = 300.0  # time of the second pitch parameter [s]: ~2/3 of a typical burn 1
+from .upper_stage_equations import T_PITCH, linear_tangent_alpha, linear_tangent_pitch
+
+# T_PITCH: time of the second pitch parameter [s], ~2/3 of a typical burn 1 (the law's
+# equations are upper_stage_equations', compiled into the flight)
 OBJ_SCALE = 100.0  # propellant [kg] per unit of the scaled objective f
 MARGIN_SCALE = 1.0e4  # coast-floor margin [m] per unit of the scaled constraint c
 GRAD_STEP = 1.0e-4  # forward-difference step in the parameters [rad] of SLSQP's gradients
@@ -127,12 +130,11 @@ class LinearTangentSteering:
     range_angle0: float  # theta at staging [rad]
 
     def pitch(self, t: float) -> float:
-        u0 = math.tan(self.pitch0)
-        return math.atan(u0 + (math.tan(self.pitch1) - u0) * t / T_PITCH)
+        return linear_tangent_pitch(t, self.pitch0, self.pitch1)
 
     def __call__(self, t: float, y) -> float:
         # y = [r, theta, V, gamma, m, ...] of the flight integrator
-        return self.pitch(t) - y[3] + (y[1] - self.range_angle0)
+        return linear_tangent_alpha(t, y[1], y[3], self.pitch0, self.pitch1, self.range_angle0)
 
 
 @dataclass(frozen=True)
