@@ -94,7 +94,7 @@ from .losses import (
     tsiolkovsky_delta_v,
 )
 from .states import StageThrust, StagingState
-from .upper_stage_equations import SIN_HOLD_MAX, hold_alpha  # noqa: F401  (SIN_HOLD_MAX re-exported)
+from .upper_stage_equations import SIN_HOLD_MAX  # noqa: F401  (re-exported)
 
 # Integration tolerances: tight, so that event times and hence the propellant remaining
 # are smooth to ~1e-9 relative, which finite-difference partials need.
@@ -254,10 +254,6 @@ class _Flight:
         self.burnout = None  # the state where the real propellant ran out
         self.history = History() if keep_history else None
 
-    def hold_alpha(self, y):
-        """Burn-2 alpha holding gamma (upper_stage_equations.hold_alpha)."""
-        return hold_alpha(y[0], y[2], y[3], y[4], self.thrust_vac)
-
     def parameters(self, alpha, thrust) -> np.ndarray:
         """The kernel's segment parameters of a steering: a constant alpha, HOLD or a
         linear-tangent law (an object with pitch0, pitch1, range_angle0)."""
@@ -278,8 +274,9 @@ class _Flight:
     def integrate(self, label, alpha, thrust, t0, y0, t_max, events) -> Segment:
         """One segment to its first terminal event (``events``: rows of the kernel's event
         table, :func:`_event`)."""
+        par = self.parameters(alpha, thrust)
         status, t, y, count, t_ev, y_ev, steps, nfev = usk.fly_segment(
-            self.parameters(alpha, thrust), float(t0), np.asarray(y0, float), float(t_max), RTOL, ATOL,
+            par, float(t0), np.asarray(y0, float), float(t_max), RTOL, ATOL,
             np.array(events, float), self.keep_history)
         self.nfev += int(nfev)
         if status == usk.ST_STEP_TOO_SMALL:
@@ -288,21 +285,15 @@ class _Flight:
         if status == usk.ST_ROOT:
             raise AnalysisError(f"upper stage: an event of {label} could not be located")
         if self.keep_history and t > t0:
-            self._record(label, alpha, thrust, t0, t, steps)
+            self._record(label, par, thrust, t0, t, steps)
         return Segment(float(t), y, count, t_ev, y_ev)
 
-    def _record(self, label, alpha, thrust, t0, t1, steps):
+    def _record(self, label, par, thrust, t0, t1, steps):
         """History samples every HISTORY_DT of the segment, on the steps' interpolants."""
         n = max(2, int(math.ceil((t1 - t0) / HISTORY_DT)) + 1)
         tt = np.linspace(t0, t1, n)
-        yy = usk.history_states(steps, tt)
+        yy, alphas = usk.history(par, steps, tt)
         zero = np.zeros(n)
-        if alpha is HOLD:
-            alphas = np.array([self.hold_alpha(yy[:, k]) for k in range(n)])
-        elif callable(alpha):
-            alphas = np.array([alpha(tt[k], yy[:, k]) for k in range(n)])
-        else:
-            alphas = np.full(n, alpha)
         self.history.append(label, time=tt + self.t_offset, altitude=yy[0] - R_EARTH,
                             velocity=yy[2], gamma=yy[3], downrange=R_EARTH * yy[1], mass=yy[4],
                             alpha=alphas, mach=zero, dynamic_pressure=zero,

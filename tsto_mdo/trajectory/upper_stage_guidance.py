@@ -82,7 +82,7 @@ import numpy as np
 from openmdao.api import AnalysisError
 from scipy.optimize import minimize
 
-from .upper_stage_equations import T_PITCH, linear_tangent_alpha, linear_tangent_pitch
+from .upper_stage_equations import T_PITCH, linear_tangent_alpha, linear_tangent_pitch  # noqa: F401  (T_PITCH re-exported)
 
 # T_PITCH: time of the second pitch parameter [s], ~2/3 of a typical burn 1 (the law's
 # equations are upper_stage_equations', compiled into the flight)

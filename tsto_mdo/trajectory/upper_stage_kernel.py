@@ -71,16 +71,20 @@ _jit = njit(error_model="numpy", no_cpython_wrapper=True, no_cfunc_wrapper=True)
 
 
 @_jit
-def rhs(par, t, y, dy):
-    """dy/dt of the segment's steering (a constant alpha, the burn-2 hold or the law)."""
+def steering_alpha(par, t, y):
+    """alpha of the segment's steering (a constant, the burn-2 hold or the law) [rad]."""
     mode = int(par[P_MODE])
     if mode == MODE_HOLD:
-        a = hold_alpha(y[0], y[2], y[3], y[4], par[P_THRUST])
-    elif mode == MODE_LAW:
-        a = linear_tangent_alpha(t, y[1], y[3], par[P_PITCH0], par[P_PITCH1], par[P_THETA0])
-    else:
-        a = par[P_ALPHA]
-    upper_stage_rates(y, a, par[P_THRUST], par[P_MDOT], dy)
+        return hold_alpha(y[0], y[2], y[3], y[4], par[P_THRUST])
+    if mode == MODE_LAW:
+        return linear_tangent_alpha(t, y[1], y[3], par[P_PITCH0], par[P_PITCH1], par[P_THETA0])
+    return par[P_ALPHA]
+
+
+@_jit
+def rhs(par, t, y, dy):
+    """dy/dt under the segment's steering."""
+    upper_stage_rates(y, steering_alpha(par, t, y), par[P_THRUST], par[P_MDOT], dy)
 
 
 @_jit
@@ -398,21 +402,28 @@ def _make_entries(digest: str):
         _ = digest
         return event_at(ev, k, y)
 
-    return fly_segment, rates_value, event_value
+    @_entry
+    def history(par, steps, times):
+        """(states (N, len(times)), alpha there) on the kept steps' interpolants (the step
+        holding each time, as solve_ivp's dense OdeSolution)."""
+        _ = digest
+        n = times.shape[0]
+        ys, alpha = np.empty((N, n)), np.empty(n)
+        y, F = np.empty(N), np.empty((N_DENSE, N))
+        row, last = 0, steps.shape[0] - 1
+        for k in range(n):
+            while row < last and times[k] >= steps[row + 1, 0]:
+                row += 1
+            for r in range(N_DENSE):
+                for i in range(N):
+                    F[r, i] = steps[row, 2 + N + r * N + i]
+            dense_value(steps[row, 0], steps[row, 1], steps[row, 2:2 + N], F, times[k], y)
+            alpha[k] = steering_alpha(par, times[k], y)
+            for i in range(N):
+                ys[i, k] = y[i]
+        return ys, alpha
+
+    return fly_segment, rates_value, event_value, history
 
 
-fly_segment, rates_value, event_value = _make_entries(_dependency_digest())
-
-
-def history_states(steps: np.ndarray, times: np.ndarray) -> np.ndarray:
-    """States (N, len(times)) at ``times`` on the kept steps' interpolants (the step holding
-    each time; solve_ivp's dense OdeSolution)."""
-    t_old, h = steps[:, 0], steps[:, 1]
-    idx = np.clip(np.searchsorted(t_old, times, side="right") - 1, 0, len(t_old) - 1)
-    x = ((times - t_old[idx]) / h[idx])[:, None]
-    F = steps[idx, 2 + N:].reshape(len(times), N_DENSE, N)
-    y = np.zeros((len(times), N))
-    for k in range(N_DENSE):
-        y += F[:, N_DENSE - 1 - k]
-        y *= x if k % 2 == 0 else 1.0 - x
-    return (y + steps[idx, 2:2 + N]).T
+fly_segment, rates_value, event_value, history = _make_entries(_dependency_digest())
