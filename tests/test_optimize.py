@@ -440,7 +440,9 @@ def test_short_run_bookkeeping_is_the_same_for_every_driver(tmp_path, monkeypatc
     assert len(hist) == res.evaluations + 1 and res.evaluations >= 4
     assert res.summary["optimization"]["evaluations"] == res.evaluations
     assert res.gradient_evaluations >= 3
-    assert res.model_runs >= res.evaluations + 12 * res.gradient_evaluations  # central FD, 6 variables
+    # the totals from the partials: each gradient differences the first-stage block (central:
+    # two runs per column, at least the staging angle's), not the whole model per variable
+    assert res.model_runs >= res.evaluations + 2 * res.gradient_evaluations
     assert (out / "convergence.png").stat().st_size > 10_000
     assert not res.success and "did not converge" in res.message
     # the best feasible evaluated design is the one reported (feasible: no violation)

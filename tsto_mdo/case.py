@@ -640,8 +640,9 @@ class Optimize:
     # the constraints given to the optimizer are tightened by it, so that a converged optimum
     # passes the summary's strict checks
     tolerance: float = spec(1e-4, lo=1e-10, hi=1e-1)
-    # relative finite-difference step of the total derivatives (event-driven trajectories
-    # are piecewise smooth: too small a step sees integrator noise, too big one smears)
+    # relative finite-difference step and form of the one differenced block of the totals,
+    # aero + first-stage flight (event-driven: too small a step sees integrator noise, too
+    # big one smears); every other partial is exact
     fd_step: float = spec(1e-3, lo=1e-7, hi=1e-1)
     fd_form: Literal["forward", "central"] = spec("forward")
     objective: str = spec("upper_stage.propellant_mass_fraction")

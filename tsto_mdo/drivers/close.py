@@ -283,10 +283,13 @@ KKT_TOL = 1.0
 def general_optimality(result, problem: CaseConfig) -> dict:
     """Whether the optimality conditions hold at the general path's design: the objective's
     gradient is a non-negative combination of the active constraints' and bounds' (SciPy's
-    NNLS), to ``KKT_TOL``. One run and one gradient (the driver's finite differences) at the
-    design; the record names each free direction along which the PMF still falls."""
+    NNLS), to ``KKT_TOL``. One run and one gradient (the model's totals) at the design; its
+    ``model_runs``: that run and the first-stage block's difference runs. The record names
+    each free direction along which the PMF still falls."""
     import numpy as np
     from scipy.optimize import nnls
+
+    from ..groups.mission import first_stage_fd_runs
     prob, driver = result.problem, result.problem.driver
     driver.on_evaluation = None  # the optimizer's history is complete
     _set_design(prob, problem, result.design)
@@ -294,6 +297,7 @@ def general_optimality(result, problem: CaseConfig) -> dict:
     x = driver.get_design_var_values(driver_scaling=True)
     dvs, cons = list(driver._designvars), list(driver._cons)
     driver._gradient_point = np.concatenate([np.atleast_1d(x[n]) for n in dvs]).astype(float)
+    fd_before = first_stage_fd_runs(prob)
     jac = driver._compute_totals(of=list(driver._objs)[:1] + cons, wrt=dvs, return_format="array",
                                  driver_scaling=True)
     cols, active, labels = _active_columns(prob, problem, jac[1:], cons, dvs, result.design)
@@ -302,18 +306,13 @@ def general_optimality(result, problem: CaseConfig) -> dict:
     lam = nnls(a, g)[0] if cols else np.zeros(0)
     residual = g - a @ lam
     record = {"scheme": "optimizer", "active": active, "stationarity_residual": float(np.max(np.abs(residual))),
-              "tolerance": KKT_TOL, "model_runs": 1 + driver_runs(problem, g.size), "optimal": True, "reason": ""}
+              "tolerance": KKT_TOL, "model_runs": 1 + first_stage_fd_runs(prob) - fd_before, "optimal": True, "reason": ""}
     bad = [f"{labels[k]}: the PMF still falls along it (scaled slope {residual[k]:+.3g})"
            for k in np.argsort(-np.abs(residual)) if abs(residual[k]) > KKT_TOL]
     if bad:
         record.update(optimal=False, reason="; ".join(bad) + " with no requirement active or bound reached "
                       f"there (active: {', '.join(active) or 'none'})")
     return record
-
-
-def driver_runs(problem: CaseConfig, n: int) -> int:
-    """Model runs of one finite-difference gradient over ``n`` variable entries."""
-    return n * (2 if problem.optimize.fd_form == "central" else 1)
 
 
 def _active_columns(prob, problem: CaseConfig, jac, cons, dvs, design: dict):

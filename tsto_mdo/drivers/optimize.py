@@ -6,12 +6,15 @@ and extra constraints; the mission constraints are always on: back on the runway
 (downrange at landing <= 0) and the target orbit reached with propellant left >= 0,
 plus the enabled ``[limits]``.
 
-Derivatives: finite differences of the whole model per design variable
-(``approx_totals``), with a relative step ``optimize.fd_step`` (default 1e-3).
-The trajectories are event-driven: their outputs are smooth between changes of the
-segment structure and carry integrator noise of ~1e-7 relative, so a step of 1e-3 of
-the variable (0.08 deg of staging angle, 30 kg of propellant) keeps the noise in the
-derivative near 1e-4 while staying local. Scaling: every design variable is mapped
+Derivatives: OpenMDAO's totals from the model's partials (``compute_totals``; the
+mission's docstring, :mod:`tsto_mdo.groups.mission`, says where each comes from: analytic
+or complex step in the vehicle, the self-steering upper stage's exact sensitivities), the
+one finite-differenced block, aero + first-stage flight, stepped by ``optimize.fd_step``
+(relative, default 1e-3) in the form ``optimize.fd_form``. The first-stage flight is
+event-driven: its outputs are smooth between changes of the segment structure and carry
+integrator noise of ~1e-7 relative, so a step of 1e-3 of its inputs keeps the noise in the
+derivative near 1e-4 while staying local. (Before, the whole model was differenced per
+design variable; measured on optimize_baseline, same optimum: see README's speed table.) Scaling: every design variable is mapped
 to [0, 1] over its bounds (``ref0``/``ref`` = lower/upper) unless the case gives ``ref``;
 constraints are scaled by their ``ref`` (10 km, 10 kg by default), the objective by
 ``objective_ref``.
@@ -51,9 +54,13 @@ import openmdao.api as om
 
 from .. import names
 from ..case import CaseConfig, CaseError, dump_case, load_case, with_overrides
-from ..groups.mission import LIMITS, Mission, mission_names
+from ..groups.mission import LIMITS, Mission, first_stage_fd_runs, mission_names
 from ..groups.vehicle import VEHICLE_KEYS
-from ..optimizer_drivers import BackoffScipyOptimizeDriver, BookkeepingPyOptSparseDriver, IpoptDriver
+from ..optimizer_drivers import (
+    BackoffScipyOptimizeDriver,
+    BookkeepingPyOptSparseDriver,
+    IpoptDriver,
+)
 from ..outdir import atomic_write, atomic_write_text
 from ..reporting.mission_summary import FLIGHT_KEYS, LOAD_LIMIT_RTOL
 from ..reporting.summary import format_table, write_summary
@@ -132,7 +139,7 @@ def _make_driver(choice: OptimizerChoice, out_dir: Path, fd_step: float = 1e-3):
     if a.output_file is not None:
         driver.opt_settings[a.output_file[0]] = str(out_dir / a.output_file[1])
     driver.fallback_step = fd_step  # in scaled design variables ([0, 1] over the bounds by default)
-    driver.relative_fd_step = True  # the model's approx_totals step rel_avg (a variable at 0: see the driver)
+    driver.relative_fd_step = True  # the first-stage block's differences step rel_avg (a variable at 0: see the driver)
     return driver
 
 
@@ -241,7 +248,9 @@ def build_optimization_problem(config: CaseConfig, recorder_path: str | Path | N
     choice = plan.choice
     out = Path(out_dir) if out_dir is not None else Path(tempfile.mkdtemp(prefix="tsto_optimize_"))
     out.mkdir(parents=True, exist_ok=True)
-    prob = om.Problem(model=Mission(config=config), reports=False, **({"comm": comm} if comm else {}))
+    fd = dict(method="fd", step=opt.fd_step, step_calc="rel_avg", form=opt.fd_form)
+    prob = om.Problem(model=Mission(config=config, first_stage_fd=fd), reports=False,
+                      **({"comm": comm} if comm else {}))
     model = prob.model
     prob.driver = _make_driver(choice, out, opt.fd_step)
     for path, units, indices, lower, upper, ref0, ref in plan.design_variables:
@@ -255,7 +264,6 @@ def build_optimization_problem(config: CaseConfig, recorder_path: str | Path | N
         margin = 0.0 if name in UNTIGHTENED else choice.feasibility_tol
         model.add_constraint(path, lower=None if lo is None else lo + margin * ref,
                              upper=None if up is None else up - margin * ref, units=units, ref=ref)
-    model.approx_totals(method="fd", step=opt.fd_step, step_calc="rel_avg", form=opt.fd_form)
     if recorder_path is not None:
         prob.driver.add_recorder(om.SqliteRecorder(str(recorder_path)))
         prob.driver.recording_options["includes"] = ["*"]
@@ -382,7 +390,6 @@ def optimize(path_or_config, out_dir: str | Path | None = None, *, verbose: bool
     ``out_dir`` None: nothing is written but the optimizer's own output file, which goes in
     a temporary folder. ``plan``: :func:`check_optimization` of the case, if already made."""
     from ..drivers.run_case import run_case
-    from ..reporting.mission_summary import constraint_table
     config = path_or_config if isinstance(path_or_config, CaseConfig) else load_case(path_or_config)
     plan = plan or check_optimization(config)  # a bad [optimize] table: CaseError before anything runs or is written
     choice = plan.choice
@@ -392,6 +399,43 @@ def optimize(path_or_config, out_dir: str | Path | None = None, *, verbose: bool
     prob = build_optimization_problem(config, recorder_path=(out / "optimization.sql") if out else None,
                                       out_dir=work, comm=comm, plan=plan)
     history: list[dict] = []
+    converged, wall = _run_driver(prob, config, choice, out, history, verbose)
+    driver = prob.driver
+    design, violation = _best_design(history, config)
+    if design is None:  # nothing evaluated successfully after the start: keep the last point
+        design, violation = _design_values(prob, config), _worst_violation(prob, config)
+    iterations = _iterations(driver, choice, work)
+    # the optimum as a case file of its own, re-run through the ordinary path and checked
+    # as `tsto run optimum.toml` checks it
+    best = optimized_config(config, design)
+    result_case = None
+    if out is not None:
+        result_case = out / "optimum.toml"
+        atomic_write_text(result_case, dump_case(best, header=(
+            f"Optimum of case '{config.case.name}' found by tsto optimize "
+            f"({choice.label}, {len(history)} evaluations, {wall:.1f} s).")))
+    final = run_case(best, out, comm=comm)
+    message = _message(driver, converged, final, best)
+    record = _record(driver, choice, history, iterations, model_runs(prob, history), wall, violation,
+                     design, message)
+    summary = final.summary
+    summary["optimization"] = record
+    if out is not None:
+        write_summary(summary, out)
+        _write_history(history, out / "optimization_history.csv")
+        from ..reporting.optimization_plots import plot_convergence
+        plot_convergence(history, out / "convergence.png", title=f"{config.case.name} ({choice.label})")
+    return OptimizationResult(success=record["success"], report=_report(final, record, choice, summary),
+                              summary=summary, design=design, history=history, wall_time=wall,
+                              iterations=iterations, evaluations=len(history),
+                              gradient_evaluations=driver.gradient_evaluations, model_runs=record["model_runs"],
+                              failures=list(driver.failures), message=message, problem=prob,
+                              optimum_case=result_case)
+
+
+def _run_driver(prob, config: CaseConfig, choice, out: Path | None, history: list, verbose: bool):
+    """Run the optimizer, one ``history`` row per evaluation: (converged, wall time [s]).
+    Interrupted (SIGINT, SIGTERM): :func:`interrupted` writes what was found and raises."""
     snapshots = _Snapshots(config)
     t0 = time.perf_counter()
     obj_path, obj_units = names.variable(config.optimize.objective), names.units(config.optimize.objective)
@@ -408,8 +452,7 @@ def optimize(path_or_config, out_dir: str | Path | None = None, *, verbose: bool
         if verbose:
             print_evaluation(row, failed)
 
-    driver = prob.driver
-    driver.on_evaluation = on_evaluation
+    prob.driver.on_evaluation = on_evaluation
     if verbose:
         dvs = ", ".join(dv.name for dv in config.optimize.design_variables)
         print(f"tsto optimize {config.case.name}: {choice.label} over {dvs}", flush=True)
@@ -419,73 +462,62 @@ def optimize(path_or_config, out_dir: str | Path | None = None, *, verbose: bool
     except KeyboardInterrupt as exc:  # SIGINT or SIGTERM: write what was found, then stop
         raise interrupted(exc, out, config, choice.algorithm.library, choice.algorithm.name, history,
                           snapshots.by_evaluation, time.perf_counter() - t0) from None
-    wall = time.perf_counter() - t0
-    # OpenMDAO's counters skip the finite-difference runs: each gradient is one run per
-    # design-variable entry (two for central differences), plus the one-sided retakes' runs
-    n_dv = sum(meta["size"] for meta in prob.model.get_design_vars().values())
-    model_runs = (len(history) + driver.fallback_runs
-                  + driver.gradient_evaluations * n_dv * (2 if config.optimize.fd_form == "central" else 1))
-    design, violation = _best_design(history, config)
-    if design is None:  # nothing evaluated successfully after the start: keep the last point
-        design, violation = _design_values(prob, config), _worst_violation(prob, config)
-    iterations = _iterations(driver, choice, work)
+    return converged, time.perf_counter() - t0
 
-    # the optimum as a case file of its own, re-run through the ordinary path and checked
-    # as `tsto run optimum.toml` checks it
-    best = optimized_config(config, design)
-    result_case = None
-    if out is not None:
-        result_case = out / "optimum.toml"
-        atomic_write_text(result_case, dump_case(best, header=(
-            f"Optimum of case '{config.case.name}' found by tsto optimize "
-            f"({choice.label}, {len(history)} evaluations, {wall:.1f} s).")))
-    final = run_case(best, out, comm=comm)
-    summary = final.summary
-    failed_checks = [row["name"] for row in constraint_table(summary, best) if not row["passed"]]
+
+def model_runs(prob, history: list) -> int:
+    """Every run of the model: the optimizer's evaluations, the driver's own differences
+    (one-sided retakes, near-zero variables) and the runs of the first-stage block's finite
+    differences inside the gradients (each counted as a run, though the vehicle and the
+    upper stage are not re-run in them)."""
+    return len(history) + prob.driver.fallback_runs + first_stage_fd_runs(prob)
+
+
+def _message(driver, converged: bool, final, best: CaseConfig) -> str:
+    """Why the run is not a success ("" if it is)."""
+    from ..reporting.mission_summary import constraint_table
+    failed_checks = [row["name"] for row in constraint_table(final.summary, best) if not row["passed"]]
     if final.error:
         failed_checks.append(f"the optimum cannot be analysed: {final.error}")
     if driver.aborted:
-        message = f"stopped: {driver.aborted}"
-    elif not converged:
-        message = "the optimizer did not converge" + (f" ({driver.message})" if getattr(driver, "message", "") else "")
-    elif failed_checks:
-        message = "did not converge: the optimum fails " + "; ".join(failed_checks)
-    else:
-        message = ""
-    success = not message
+        return f"stopped: {driver.aborted}"
+    if not converged:
+        return "the optimizer did not converge" + (f" ({driver.message})" if getattr(driver, "message", "") else "")
+    if failed_checks:
+        return "did not converge: the optimum fails " + "; ".join(failed_checks)
+    return ""
+
+
+def _record(driver, choice, history, iterations, runs: int, wall: float, violation: float, design: dict,
+            message: str) -> dict:
+    """The summary's ``optimization`` table."""
     n_failed = len([r for r in history if r.get("failed")])
-    summary["optimization"] = {
-        "success": success, "message": message, "driver": choice.algorithm.library,
-        "algorithm": choice.algorithm.name, "iterations": iterations, "evaluations": len(history),
-        "failed_evaluations": n_failed, "gradient_evaluations": driver.gradient_evaluations,
-        "failed_gradients": len(driver.failures) - n_failed, "one_sided_gradients": driver.one_sided_gradients,
-        "model_runs": model_runs,
-        "wall_time_s": wall, "worst_violation": violation, "feasibility_tolerance": choice.feasibility_tol,
-        "design": design}
-    if out is not None:
-        write_summary(summary, out)
-        _write_history(history, out / "optimization_history.csv")
-        from ..reporting.optimization_plots import plot_convergence
-        plot_convergence(history, out / "convergence.png", title=f"{config.case.name} ({choice.label})")
-    lines = [f"  {k:<40}{v:>14.6g}" for k, v in design.items()]
-    report = "\n\n".join([
+    return {"success": not message, "message": message, "driver": choice.algorithm.library,
+            "algorithm": choice.algorithm.name, "iterations": iterations, "evaluations": len(history),
+            "failed_evaluations": n_failed, "gradient_evaluations": driver.gradient_evaluations,
+            "failed_gradients": len(driver.failures) - n_failed, "one_sided_gradients": driver.one_sided_gradients,
+            "model_runs": runs, "wall_time_s": wall, "worst_violation": violation,
+            "feasibility_tolerance": choice.feasibility_tol, "design": design}
+
+
+def _report(final, record: dict, choice, summary: dict) -> str:
+    lines = [f"  {k:<40}{v:>14.6g}" for k, v in record["design"].items()]
+    iterations = record["iterations"]
+    return "\n\n".join([
         final.report,
         "Optimum design variables\n" + "-" * 56 + "\n" + "\n".join(lines),
-        format_table("Optimisation", {"optimizer": choice.label, "success": success,
+        format_table("Optimisation", {"optimizer": choice.label, "success": record["success"],
                                       "iterations": "n/a" if iterations is None else iterations,
-                                      "model evaluations": len(history), "failed evaluations": n_failed,
-                                      "gradient evaluations": driver.gradient_evaluations,
-                                      "of them one-sided (a side fails)": driver.one_sided_gradients,
-                                      "model runs (with finite differences)": model_runs,
-                                      "worst constraint violation": violation, "wall time [s]": wall,
+                                      "model evaluations": record["evaluations"],
+                                      "failed evaluations": record["failed_evaluations"],
+                                      "gradient evaluations": record["gradient_evaluations"],
+                                      "of them one-sided (a side fails)": record["one_sided_gradients"],
+                                      "model runs (with finite differences)": record["model_runs"],
+                                      "worst constraint violation": record["worst_violation"],
+                                      "wall time [s]": record["wall_time_s"],
                                       "objective": summary.get("upper_stage", {}).get("propellant_mass_fraction",
                                                                                       float("nan"))})]
-        + ([f"Not a success: {message}"] if message else []))
-    return OptimizationResult(success=success, report=report, summary=summary, design=design, history=history,
-                              wall_time=wall, iterations=iterations, evaluations=len(history),
-                              gradient_evaluations=driver.gradient_evaluations, model_runs=model_runs,
-                              failures=list(driver.failures), message=message, problem=prob,
-                              optimum_case=result_case)
+        + ([f"Not a success: {record['message']}"] if record["message"] else []))
 
 
 def interrupted(exc: KeyboardInterrupt, out: Path | None, config: CaseConfig, driver: str, algorithm: str,

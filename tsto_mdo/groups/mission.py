@@ -71,6 +71,11 @@ class AeroDiscipline(DisciplineComponent, Aerodynamics):
 
 class FirstStageDiscipline(DisciplineComponent, FirstStageTrajectoryComp):
     discipline = "first_stage_trajectory"
+    fd_runs = 0  # runs inside first_stage_flight's finite differences (FIRST_STAGE_APPROX)
+
+    def compute(self, inputs, outputs):
+        self.fd_runs += bool(self.under_approx)
+        super().compute(inputs, outputs)
 
 
 class UpperStageDiscipline(DisciplineComponent, UpperStageTrajectory):
@@ -99,6 +104,9 @@ class Mission(om.Group):
         self.options.declare("upper_stage_partials_of", default=None, types=(tuple, type(None)),
                              desc="guidance 'optimal': the upper-stage outputs that get partials "
                                   "(UpperStageTrajectory option partials_of; None: all)")
+        self.options.declare("first_stage_fd", default=None, types=(dict, type(None)),
+                             desc="approx_totals settings of first_stage_flight (None: FIRST_STAGE_APPROX; "
+                                  "tsto optimize passes the case's optimize.fd_step and fd_form)")
         self.discipline_log = DisciplineLog()  # wall time and completion of each discipline
 
     @property
@@ -125,7 +133,7 @@ class Mission(om.Group):
                                      settings=c.trajectory,
                                      launch_elevation=float(c.mission.launch_site.elevation_m)),
             promotes=["*"])
-        flight.approx_totals(**FIRST_STAGE_APPROX)
+        flight.approx_totals(**(self.options["first_stage_fd"] or FIRST_STAGE_APPROX))
         if coupled_q:  # second cycle: q_L of Eq. 2.30 = the trajectory's maximum q
             self.connect("return:max_dynamic_pressure", "first_stage:structure:dive_dynamic_pressure")
 
@@ -217,6 +225,11 @@ def build_mission_problem(config: CaseConfig, *, recorder_path: str | Path | Non
         prob.recording_options["record_inputs"] = True
     prob.setup(check=False)
     return prob
+
+
+def first_stage_fd_runs(prob: om.Problem) -> int:
+    """Runs of the first-stage flight inside first_stage_flight's finite differences so far."""
+    return prob.model.first_stage_flight.first_stage_trajectory.fd_runs
 
 
 class MissionHistories(NamedTuple):

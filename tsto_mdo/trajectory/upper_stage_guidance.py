@@ -353,13 +353,9 @@ def _newton(model, x, warm_start, *, max_margin, iterations=0) -> GuidanceSoluti
         g = model.gradients(x, v, central=True)
         if g is None:
             break
-        if hess is None or step_norm > FRESH_HESSIAN:
-            fitted = model.hessians(x, v)
-            if fitted is None:
-                if hess is None:
-                    break
-            else:
-                hess = fitted
+        hess = _hessians(model, x, v, hess, step_norm)
+        if hess is None:
+            break
         p, lam_new, active, gain = _qp_step(v, g, hess, lam, max_margin)
         small = _tangential(p, g[1], active) < PARAM_TOL
         if gain < MODEL_TOL and small and (not active or abs(v[1]) < C_TOL_POLISHABLE):
@@ -369,19 +365,7 @@ def _newton(model, x, warm_start, *, max_margin, iterations=0) -> GuidanceSoluti
         step_norm = float(np.linalg.norm(p))
         if step_norm > MAX_STEP:
             p *= MAX_STEP / step_norm
-        # backtrack on the merit function (a point that cannot be flown also shortens the step)
-        mu = 2.0 * abs(lam_new) + 1e-4  # exact penalty: > lambda suffices
-        merit0 = _merit(v, mu, max_margin)
-        t = 1.0
-        while True:
-            xn = np.clip(x + t * p, LOWER, UPPER)
-            vn = model.values(xn)
-            if vn is not None and (step_norm < 1e-4 or _merit(vn, mu, max_margin) <= merit0 + 1e-12):
-                break
-            t *= 0.5
-            if t < 1e-3:
-                vn = None
-                break
+        xn, vn, t = _line_search(model, x, v, p, step_norm, 2.0 * abs(lam_new) + 1e-4, max_margin)
         if vn is None:
             break
         x, v, lam = xn, vn, lam_new
@@ -393,12 +377,42 @@ def _newton(model, x, warm_start, *, max_margin, iterations=0) -> GuidanceSoluti
             break
     if converged and active and not max_margin:
         x, v = _polish_floor(model, x, v, g[1])
+    return _solution(model, x, hess, lam, max_margin, it, converged)
+
+
+def _hessians(model, x, v, hess, step_norm):
+    """The Hessians for this iteration: refitted on the stencil when there are none or the
+    last step was long (the previous ones if the stencil cannot be flown); None: none."""
+    if hess is None or step_norm > FRESH_HESSIAN:
+        fitted = model.hessians(x, v)
+        if fitted is not None:
+            return fitted
+    return hess
+
+
+def _line_search(model, x, v, p, step_norm, mu, max_margin):
+    """Backtracking on the exact-penalty merit (``mu`` > the multiplier suffices); a point
+    that cannot be flown also shortens the step. (x, values, step fraction); values None:
+    no acceptable point down to a thousandth of the step."""
+    merit0 = _merit(v, mu, max_margin)
+    t = 1.0
+    while t >= 1e-3:
+        xn = np.clip(x + t * p, LOWER, UPPER)
+        vn = model.values(xn)
+        if vn is not None and (step_norm < 1e-4 or _merit(vn, mu, max_margin) <= merit0 + 1e-12):
+            return xn, vn, t
+        t *= 0.5
+    return x, None, t
+
+
+def _solution(model, x, hess, lam, max_margin, iterations, converged) -> GuidanceSolution:
+    """The GuidanceSolution at the law ``x`` (its flight, feasibility and warm start)."""
     result = model.flight(x)
     feasible = not isinstance(result, AnalysisError) and result.coast_floor_margin >= -C_TOL * MARGIN_SCALE
     warm = WarmStart(parameters=(float(x[0]), float(x[1])),
                      hessians=tuple(tuple(map(tuple, h)) for h in hess) if hess is not None else None,
                      multiplier=float(lam), max_margin=max_margin)
-    return GuidanceSolution(warm_start=warm, result=result, flights=0, iterations=it,
+    return GuidanceSolution(warm_start=warm, result=result, flights=0, iterations=iterations,
                             feasible=feasible, converged=converged)
 
 
