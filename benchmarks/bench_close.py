@@ -44,23 +44,36 @@ upper = 52
 
 
 def _counters() -> dict:
-    """Count model runs (upper-stage trajectory evaluations: the model's last discipline), the
-    finite-difference ones among them and the guidance flights, by wrapping the component's
-    compute and its flight (the same in both checkouts)."""
+    """Count the runs by wrapping the trajectory components' compute and the upper stage's
+    flight (the same in both checkouts): full model runs (upper-stage trajectory evaluations
+    outside finite differences: the model's last discipline), finite-difference runs (the
+    first-stage trajectory evaluated inside finite differences: of the whole model before,
+    of the first-stage block inside the model's totals now), and the guidance flights.
+    ``model_runs`` = full + finite-difference runs."""
+    from tsto_mdo.components import first_stage_trajectory as fst
     from tsto_mdo.components import upper_stage_trajectory as ust
-    counts = {"model_runs": 0, "fd_runs": 0, "guidance_flights": 0}
-    compute, simulate = ust.UpperStageTrajectory.compute, ust.simulate_upper_stage
+    counts = {"model_runs": 0, "full_runs": 0, "fd_runs": 0, "guidance_flights": 0}
+    compute, fs_compute, simulate = (ust.UpperStageTrajectory.compute, fst.FirstStageTrajectoryComp.compute,
+                                     ust.simulate_upper_stage)
 
     def counted(self, inputs, outputs):
         compute(self, inputs, outputs)
-        counts["model_runs"] += 1
-        counts["fd_runs"] += bool(self.under_approx)
+        if not self.under_approx:
+            counts["full_runs"] += 1
+            counts["model_runs"] += 1
+
+    def fs_counted(self, inputs, outputs):
+        fs_compute(self, inputs, outputs)
+        if self.under_approx:
+            counts["fd_runs"] += 1
+            counts["model_runs"] += 1
 
     def flown(*args, **kwargs):
         res = simulate(*args, **kwargs)
         counts["guidance_flights"] += int(getattr(res, "guidance_flights", 0) or 0)
         return res
     ust.UpperStageTrajectory.compute = counted
+    fst.FirstStageTrajectoryComp.compute = fs_counted
     ust.simulate_upper_stage = flown
     return counts
 

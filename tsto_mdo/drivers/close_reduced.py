@@ -34,6 +34,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import openmdao.api as om
 
 from .. import names
 from ..outdir import atomic_write_text
@@ -53,12 +54,12 @@ TARGET = BAND.mean(axis=1)
 MAX_INNER = 10
 MAX_STEP = 0.15  # of a load's range per Newton step
 STALL = 0.5  # a Newton step that does not halve the scaled residual: refresh the Jacobian
-# forward-difference steps of the first Jacobian: 0.5 deg (7 km of downrange on the baseline,
-# far above its 1 m noise) and 1 % of each load
-FD_STEPS = (0.5, 0.01, 0.01)
-# and of a refreshed loads' Jacobian near a solution: 0.2 % (60 kg of first-stage propellant
-# moves the landing ~0.3 km, 10 kg of upper-stage propellant the remainder ~0.2 kg)
-REFRESH_STEPS = (0.002, 0.002)
+# The search solves each trial staging angle only into this wider band around the centre
+# (100 m, 200 g): the PMF it compares is corrected to the centre by the Jacobian, whose
+# few-% error leaves <= 3e-6 PMF of that correction (multipliers above), against ~1e-4 PMF
+# between the trial angles near the optimum; only the best angle is then solved into BAND
+# (measured on the baseline: the last Newton steps into BAND were ~1/4 of the runs)
+SEARCH_BAND = TARGET[:, None] + np.array([[-0.1, 0.1], [-0.2, 0.2]])
 # staging-angle resolution of the outer search: the PMF is flat near its optimum (within
 # 1e-5 of it over +-1 deg on the baseline), below that the corrected PMF is noise
 XATOL_DEG = 0.5
@@ -79,8 +80,8 @@ class Point:
     pinned: np.ndarray | None = None  # solved: the loads held on a bound (see ReducedClosure.inner)
     jac: np.ndarray | None = None  # solved: the Jacobian there
 
-    def band_ok(self) -> np.ndarray:
-        return (self.c[:2] >= BAND[:, 0]) & (self.c[:2] <= BAND[:, 1])
+    def band_ok(self, band=BAND) -> np.ndarray:
+        return (self.c[:2] >= band[:, 0]) & (self.c[:2] <= band[:, 1])
 
 
 @dataclass
@@ -91,6 +92,8 @@ class ClosureModel:
     points: list = field(default_factory=list)
     cache: dict = field(default_factory=dict)
     verbose: bool = False  # one progress line per run, as the optimizer path prints
+    fd_runs: int = 0  # first-stage block runs inside the totals' differences
+    linearizations: int = 0  # totals taken
 
     def __post_init__(self):
         from ..groups.mission import build_mission_problem
@@ -131,6 +134,30 @@ class ClosureModel:
     def _get(self, name: str) -> float:
         return float(self.prob.get_val(names.variable(name), units=names.units(name))[0])
 
+    def totals(self, p: Point) -> np.ndarray:
+        """(3, 3) Jacobian of (downrange, propellant remaining, PMF) over (staging angle,
+        first-stage, upper-stage propellant) at solved-run ``p``, in the case's units: the
+        model's totals from its partials (OpenMDAO's compute_totals; the upper stage's exact
+        sensitivities, the first-stage block by its differences, counted in ``fd_runs``)."""
+        from ..groups.mission import first_stage_fd_runs
+        if self.state != p.x:  # the totals linearise the problem's current point
+            self.cache.pop(p.x, None)
+            self(p.x)
+        of, wrt = [names.variable(n) for n in (DOWNRANGE, REMAINING, PMF)], [names.variable(n) for n in (THETA, M1, M2)]
+        before = first_stage_fd_runs(self.prob)
+        jac = self.prob.compute_totals(of=of, wrt=wrt, return_format="array")
+        self.fd_runs += first_stage_fd_runs(self.prob) - before
+        self.linearizations += 1
+        return jac * np.outer(self._factors(of, (DOWNRANGE, REMAINING, PMF)), 1.0 / self._factors(wrt, (THETA, M1, M2)))
+
+    def _factors(self, paths, keys) -> np.ndarray:
+        """Per variable: its case units per model unit (a linear factor: km, kg, deg)."""
+        import openmdao.api as om
+        meta = {m["prom_name"]: m["units"] for m in self.prob.model.get_io_metadata(
+            metadata_keys=["units"], get_remote=True).values()}
+        return np.array([1.0 if meta[path] is None else om.convert_units(1.0, meta[path], names.units(key))
+                         for path, key in zip(paths, keys)])
+
     def _violation(self, name, lo, up, ref) -> float:
         v = self._get(name)
         return max(0.0 if lo is None else (lo - v) / ref, 0.0 if up is None else (v - up) / ref)
@@ -138,21 +165,6 @@ class ClosureModel:
     def design_config(self, x):
         from ..case import with_overrides
         return with_overrides(self.config, dict(zip((THETA, M1, M2), (float(v) for v in x))))
-
-
-def first_jacobian(model: ClosureModel, p0: Point) -> np.ndarray:
-    """(3, 3) forward-difference Jacobian of (downrange, remaining, PMF) at ``p0`` (3 runs)."""
-    x0 = np.array(p0.x)
-    jac = np.empty((3, 3))
-    for j, rel in enumerate(FD_STEPS):
-        h = rel if j == 0 else rel * x0[j]
-        x = x0.copy()
-        x[j] += h
-        p = model(x)
-        if p.failed:
-            raise ReducedClosureFailed(f"the first Jacobian's step of {(THETA, M1, M2)[j]} fails: {p.failed}")
-        jac[:, j] = (p.c - p0.c) / h
-    return jac
 
 
 class ReducedClosureFailed(Exception):
@@ -220,7 +232,7 @@ class ReducedClosure:
         p0 = self.run(x0)
         if p0.failed:
             raise ReducedClosureFailed(f"the start design cannot be analysed: {p0.failed}")
-        self.jac = first_jacobian(self.model, p0)
+        self.jac = self.model.totals(p0)
         self.gradients += 1
         self.last = p0
         return p0
@@ -238,7 +250,7 @@ class ReducedClosure:
         rhs = TARGET - ref.c[:2] - self.jac[:2, 0] * (theta - ref.x[0])
         return np.array(ref.x[1:]) + np.linalg.solve(self.jac[:2, 1:], rhs)
 
-    def inner(self, theta: float) -> Point | None:
+    def inner(self, theta: float, band=SEARCH_BAND) -> Point | None:
         """The solved design at ``theta`` (None: none within the loads' bounds). Solved: each
         requirement in its band, or its load on the bound Newton pushes it past with the
         requirement met there (first-stage propellant at its upper bound short of the
@@ -255,7 +267,7 @@ class ReducedClosure:
             pinned, out = self._pinned(p, m, lo, hi)
             if np.any(out & out_before):  # pushed past a bound twice, its requirement unmet
                 return None
-            if not np.any(out) and np.all(pinned | p.band_ok()):
+            if not np.any(out) and np.all(pinned | p.band_ok(band)):
                 p.pinned, p.jac = pinned, self.jac.copy()
                 self.solved[theta] = p
                 return p
@@ -292,22 +304,14 @@ class ReducedClosure:
         return at & met, at & ~met
 
     def refresh(self, p: Point) -> bool:
-        """The loads' Jacobian columns by forward differences at ``p`` (2 runs)."""
-        for j, h in ((1, REFRESH_STEPS[0] * p.x[1]), (2, REFRESH_STEPS[1] * p.x[2])):
-            x = np.array(p.x)
-            x[j] += h
-            q = self.model(x)
-            if q.failed:
-                return False
-            self.jac[:, j] = (q.c - p.c) / h
+        """The Jacobian anew, the model's totals at ``p`` (:meth:`ClosureModel.totals`)."""
+        try:
+            self.jac = self.model.totals(p)
+        except (om.AnalysisError, RuntimeError):
+            return False
         self.last = p
         self.gradients += 1
         return True
-
-    def _pushes_out(self, p: Point, m, lo, hi) -> bool:
-        """At a load's bound, does Newton still step beyond it?"""
-        step = np.linalg.solve(self.jac[:2, 1:], TARGET - p.c[:2])
-        return bool(np.any(((m <= lo) & (step < 0)) | ((m >= hi) & (step > 0))))
 
     def corrected(self, p: Point) -> float:
         """The PMF of solved ``p`` moved, by the Jacobian, to the loads that put its free
@@ -336,7 +340,11 @@ class ReducedClosure:
         if not self.solved:
             raise ReducedClosureFailed("no staging angle has both requirements met within the loads' bounds")
         self.result = res
-        return min(self.solved.values(), key=self.corrected)
+        theta = min(self.solved, key=lambda t: self.corrected(self.solved[t]))
+        best = self.inner(theta, BAND)  # from the search's solution there: one Newton step or two
+        if best is None:
+            raise ReducedClosureFailed(f"the best staging angle ({theta:.3f} deg) has no solution in the final band")
+        return best
 
 
 def reduced_closure(config, bounds: dict, comm=None, model: ClosureModel | None = None
@@ -423,11 +431,11 @@ def close_reduced(problem, out_dir=None, comm=None, verbose: bool = False):
         "success": True, "message": "", "driver": "scipy", "algorithm": ALGORITHM,
         "iterations": search.outer, "evaluations": len(model.points), "failed_evaluations": 0,
         "gradient_evaluations": search.gradients, "failed_gradients": 0, "one_sided_gradients": 0,
-        "model_runs": len(model.points), "wall_time_s": wall, "worst_violation": _requirement_violation(best),
+        "model_runs": len(model.points) + model.fd_runs, "wall_time_s": wall, "worst_violation": _requirement_violation(best),
         "feasibility_tolerance": 0.0, "design": design}
     result = OptimizationResult(success=True, report="", summary=summary, design=design, history=history,
                                 wall_time=wall, iterations=search.outer, evaluations=len(model.points),
-                                gradient_evaluations=search.gradients, model_runs=len(model.points),
+                                gradient_evaluations=search.gradients, model_runs=len(model.points) + model.fd_runs,
                                 problem=model.prob)
     result.report = _report(problem, best, search, wall)
     if out_dir is not None:
@@ -476,7 +484,8 @@ def _report(problem, best: Point, search: ReducedClosure, wall: float) -> str:
         format_table("Optimisation", {"optimizer": "reduced space: Newton on the loads, Brent on the staging angle",
                                       "success": True, "staging angles tried": search.outer,
                                       "model runs": len(search.model.points),
-                                      "Jacobians by differences": search.gradients,
+                                      "Jacobians (model totals)": search.gradients,
+                                      "first-stage runs inside them": search.model.fd_runs,
                                       "wall time [s]": wall, "objective": float(best.c[2])})])
 
 
