@@ -100,8 +100,12 @@ def test_a_design_that_cannot_close_says_so(tmp_path):
     assert summary["upper_stage"]["guidance"] == "optimal"  # the default, not the case's steps
     closure = summary["closure"]
     assert closure["status"] == "cannot close"
-    assert closure["binding_requirement"].startswith("peak_heat_flux_kW_m2")
-    assert closure["binding_margin"] < -5 * 20.0  # kW/m2 over the limit: 5 limits and more
+    # the limit fails by more than 5 limits at the design the two iterations reach (measured
+    # 121 kW/m2 with the totals from the partials; 176 with whole-model differences, when the
+    # heat flux was also the binding requirement: now the upper stage's propellant, -34 kg,
+    # is the smaller margin in the ranking's units, a zero limit's margin being unscaled)
+    assert summary["return"]["peak_heat_flux_kW_m2"] > 20.0 + 5 * 20.0
+    assert closure["binding_margin"] < 0.0
     assert (tmp_path / "out" / "optimum.toml").is_file()
 
 

@@ -9,15 +9,18 @@ requirements then fix the two propellant loads, and the closure is a one-dimensi
   = ``TARGET[0]`` and propellant remaining = ``TARGET[1]`` (both inside their acceptance
   band ``BAND``; a load may instead rest on the bound it is pushed past, its requirement met
   there), Newton steps damped to ``MAX_STEP`` of a load's range, with one Jacobian of
-  (downrange, propellant remaining, PMF) over the three variables: first from forward
-  differences at the start, then updated by Broyden's rule after every step at one staging
-  angle, refreshed by differences when Newton stalls, and interpolated between the nearest
-  solved angles for a new one (whose loads are predicted from the solved neighbours);
+  (downrange, propellant remaining, PMF) over the three variables: first the model's totals
+  at the start (OpenMDAO's compute_totals from the partials: the upper stage's exact
+  sensitivities, the first-stage block by its differences), then updated by Broyden's rule
+  after every step at one staging angle, the totals again when Newton stalls, and
+  interpolated between the nearest solved angles for a new one (whose loads are predicted
+  from the solved neighbours); a trial angle is solved into ``SEARCH_BAND``, the best one
+  at the end into ``BAND``;
 - outer: SciPy's Brent search (``minimize_scalar(method="brent")``) of the PMF over the
-  staging angle, from a bracket at the start angle, to ``XATOL_DEG``; an angle outside its
-  bounds or without an inner solution scores above any PMF; each value is the PMF at the
-  inner solution corrected to the band's centre by the Jacobian (so that where in the band a
-  solve stops adds no noise).
+  staging angle, in a bracket found from the start angle by golden steps downhill capped
+  at ``MAX_EXPAND_DEG``, to ``XATOL_DEG``; an angle outside its bounds or without an inner
+  solution scores above any PMF; each value is the PMF at the inner solution corrected to
+  the band's centre by the Jacobian (so that where in the band a solve stops adds no noise).
 
 Each design vector is run once (a cache by design vector) on one Mission problem, whose
 upper-stage guidance warm-starts from the previous flight. The result is "closed" only when
@@ -64,6 +67,11 @@ SEARCH_BAND = TARGET[:, None] + np.array([[-0.1, 0.1], [-0.2, 0.2]])
 # 1e-5 of it over +-1 deg on the baseline), below that the corrected PMF is noise
 XATOL_DEG = 0.5
 BRACKET_DEG = 1.0  # the search's first step from the start angle
+# the bracket's further steps downhill: each the last x golden ratio, at most this [deg]
+# (SciPy's bracket grows without a cap: on the baseline it tried 84.2 deg after 81.6, far
+# into the loads' bounds, where the predicted loads are poor: 4 runs to solve)
+MAX_EXPAND_DEG = 1.5
+GOLDEN = 1.618033988749895
 PENALTY = 1.0  # a staging angle with no inner solution: above any PMF (< 1)
 # a violation below this (scaled) is the guidance's own: it holds the coast on the floor to
 # 1e-6 m when the floor binds (tsto_mdo.drivers.optimize.UNTIGHTENED); measured 1.4e-10
@@ -203,7 +211,8 @@ class ReducedClosure:
     last: Point | None = None
     solved: dict = field(default_factory=dict)  # staging angle -> in-band Point
     outer: int = 0  # outer function evaluations (staging angles tried)
-    gradients: int = 0  # Jacobians (or their loads' columns) by differences
+    values: dict = field(default_factory=dict)  # staging angle -> objective (Brent asks again)
+    gradients: int = 0  # Jacobians from the model's totals
 
     def run(self, x) -> Point:
         """Run ``x``; a step in the loads at one staging angle updates the Jacobian (a change
@@ -319,21 +328,44 @@ class ReducedClosure:
         return float(p.c[2] + p.jac[2, 1:] @ (self.root(p, p.pinned, p.jac) - np.array(p.x[1:])))
 
     def objective(self, theta: float) -> float:
-        self.outer += 1
+        theta = float(theta)
         lo, hi = self.bounds[THETA]
         if not lo <= theta <= hi:  # outside the bounds: above any PMF, rising away from them
             return PENALTY + max(lo - theta, theta - hi)
-        p = self.inner(float(theta))
-        return PENALTY if p is None else self.corrected(p)
+        if theta not in self.values:
+            self.outer += 1
+            p = self.inner(theta)
+            self.values[theta] = PENALTY if p is None else self.corrected(p)
+        return self.values[theta]
 
-    def minimise(self, theta0: float) -> Point:
-        """Brent's search from a bracket at the start angle (golden steps downhill first, so
-        the trial angles stay near the start, where the predicted loads are good)."""
-        from scipy.optimize import minimize_scalar
+    def bracket(self, theta0: float) -> tuple[float, float, float]:
+        """(a, b, c), b between, f(b) below f(a) and f(c): from the start angle and one
+        BRACKET_DEG step, golden steps downhill capped at MAX_EXPAND_DEG; past a bound the
+        objective is the penalty, so a minimum on the bound is bracketed too."""
         lo, hi = self.bounds[THETA]
         a = min(max(theta0, lo), hi - BRACKET_DEG)
+        b = a + BRACKET_DEG
+        # b solved first, from the start design's Jacobian (a's loads are as far from the
+        # start's: measured on the baseline, 4 runs to solve b, then 3 for a)
+        if self.objective(b) > self.objective(a):
+            a, b = b, a
+        step = b - a
+        for _ in range(int(math.ceil((hi - lo) / MAX_EXPAND_DEG)) + 2):
+            step = math.copysign(min(abs(step) * GOLDEN, MAX_EXPAND_DEG), step)
+            c = min(max(b + step, lo), hi) if lo < b < hi else b + step
+            if self.objective(c) > self.objective(b):
+                return a, b, c
+            a, b = b, c
+        raise ReducedClosureFailed("the staging-angle search found no bracket of the PMF's minimum")
+
+    def minimise(self, theta0: float) -> Point:
+        """Brent's search in the bracket of :meth:`bracket` (capped golden steps downhill from
+        the start angle, so the trial angles stay near the solved ones, where the predicted
+        loads are good), then the best angle solved into the final band."""
+        from scipy.optimize import minimize_scalar
+        lo, hi = self.bounds[THETA]
         try:
-            res = minimize_scalar(self.objective, bracket=(a, a + BRACKET_DEG), method="brent",
+            res = minimize_scalar(self.objective, bracket=self.bracket(theta0), method="brent",
                                   options={"xtol": XATOL_DEG / (2.0 * max(abs(hi), 1.0))})
         except (ValueError, RuntimeError) as exc:  # no bracket found (scipy's own errors)
             raise ReducedClosureFailed(f"the staging-angle search failed: {exc}") from None
