@@ -49,10 +49,11 @@ def _counters() -> dict:
     outside finite differences: the model's last discipline), finite-difference runs (the
     first-stage trajectory evaluated inside finite differences: of the whole model before,
     of the first-stage block inside the model's totals now), and the guidance flights.
-    ``model_runs`` = full + finite-difference runs."""
+    ``model_runs`` = full + finite-difference runs; ``upper_stage_fd_runs``: upper-stage
+    evaluations inside differences (of the whole model, or its own partials' with steps)."""
     from tsto_mdo.components import first_stage_trajectory as fst
     from tsto_mdo.components import upper_stage_trajectory as ust
-    counts = {"model_runs": 0, "full_runs": 0, "fd_runs": 0, "guidance_flights": 0}
+    counts = {"model_runs": 0, "full_runs": 0, "fd_runs": 0, "upper_stage_fd_runs": 0, "guidance_flights": 0}
     compute, fs_compute, simulate = (ust.UpperStageTrajectory.compute, fst.FirstStageTrajectoryComp.compute,
                                      ust.simulate_upper_stage)
 
@@ -61,6 +62,8 @@ def _counters() -> dict:
         if not self.under_approx:
             counts["full_runs"] += 1
             counts["model_runs"] += 1
+        else:  # inside differences: of the whole model, or of the component's own partials
+            counts["upper_stage_fd_runs"] += 1
 
     def fs_counted(self, inputs, outputs):
         fs_compute(self, inputs, outputs)

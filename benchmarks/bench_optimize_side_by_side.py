@@ -72,7 +72,8 @@ def main() -> None:
         for m in rs:
             print(f"{side}: {m['wall_s']:6.1f} s, {m['iterations']} iterations, {m['evaluations']} evaluations, "
                   f"{m['gradients']} gradients, {m['model_runs']} model runs ({m['full_runs']} full + "
-                  f"{m['fd_runs']} by differences), {m['avl_mach_solves']} AVL Mach solves, "
+                  f"{m['fd_runs']} first-stage runs in differences; upper stage {m.get('upper_stage_fd_runs', 0)} in "
+                  f"differences), {m['avl_mach_solves']} AVL Mach solves, "
                   f"PMF {m['pmf']:.7f}, {'success' if m['success'] else 'NOT a success'}")
     if runs["old"]:
         o, n = (statistics.median(m["wall_s"] for m in runs[k]) for k in ("old", "new"))
