@@ -293,11 +293,11 @@ def general_optimality(result, problem: CaseConfig) -> dict:
     prob, driver = result.problem, result.problem.driver
     driver.on_evaluation = None  # the optimizer's history is complete
     _set_design(prob, problem, result.design)
+    fd_before = first_stage_fd_runs(prob)  # (the run below is not one of them)
     prob.run_model()
     x = driver.get_design_var_values(driver_scaling=True)
     dvs, cons = list(driver._designvars), list(driver._cons)
     driver._gradient_point = np.concatenate([np.atleast_1d(x[n]) for n in dvs]).astype(float)
-    fd_before = first_stage_fd_runs(prob)
     jac = driver._compute_totals(of=list(driver._objs)[:1] + cons, wrt=dvs, return_format="array",
                                  driver_scaling=True)
     cols, active, labels = _active_columns(prob, problem, jac[1:], cons, dvs, result.design)
