@@ -12,11 +12,7 @@ PACKAGE = ROOT / "tsto_mdo"
 MAX_LINES = 60
 
 # (file under tsto_mdo/, qualified name) -> why it is longer than MAX_LINES
-ALLOWED = {
-    ("drivers/optimize.py", "optimize"): "being split",
-    ("trajectory/upper_stage_flight.py", "fly_from_state"): "being split",
-    ("trajectory/upper_stage_guidance.py", "_newton"): "being split",
-}
+ALLOWED: dict[tuple[str, str], str] = {}
 
 
 def _functions(tree: ast.AST, prefix: str = ""):
