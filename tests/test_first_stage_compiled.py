@@ -122,3 +122,25 @@ def test_cache_key_follows_the_compiled_in_sources():
         assert kern._dependency_digest() in cells
     for inner in (kern.rhs, kern.forces, kern.event_at, kern.integrate):
         assert not inner.targetoptions.get("cache")
+
+
+def test_an_interrupt_inside_a_compiled_kernel_stops_as_an_interrupt():
+    """numba's dispatcher turns a SIGINT whose handler raised during the kernel into a
+    SystemError caused by the KeyboardInterrupt (seen in `tsto optimize` under Ctrl-C):
+    call_compiled re-raises the interrupt; any other SystemError passes unchanged."""
+    from tsto_mdo.trajectory.flight_kernel import call_compiled
+
+    def interrupted_kernel():
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as exc:
+            raise SystemError("CPUDispatcher(fly_segment) returned a result with an exception set") from exc
+
+    def broken_kernel():
+        raise SystemError("a real fault")
+
+    with pytest.raises(KeyboardInterrupt):
+        call_compiled(interrupted_kernel)
+    with pytest.raises(SystemError, match="a real fault"):
+        call_compiled(broken_kernel)
+    assert call_compiled(lambda a, b: a + b, 2, 3) == 5

@@ -267,7 +267,7 @@ class _Flight:
             if self.integrator == "scipy":
                 from .flight_reference import fly_segment_scipy
                 return fly_segment_scipy(*args)
-            return kern.fly_segment(*args)
+            return kern.call_compiled(kern.fly_segment, *args)
         except (ValueError, ZeroDivisionError, OverflowError) as exc:
             raise AnalysisError(f"first-stage trajectory, segment '{self.label}': integration "
                                 f"failed ({exc})") from None

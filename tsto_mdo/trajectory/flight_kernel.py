@@ -118,6 +118,19 @@ _jit = njit(error_model="numpy", no_cpython_wrapper=True, no_cfunc_wrapper=True)
 _inline = njit(error_model="numpy", inline="always")
 
 
+def call_compiled(kernel, *args):
+    """``kernel(*args)`` for a compiled kernel. A SIGINT or SIGTERM whose Python handler raised
+    while the kernel ran comes out of numba's dispatcher as ``SystemError("... returned a
+    result with an exception set")`` with the interrupt as its cause: the interrupt itself is
+    raised instead, so an interrupted run stops as one (exit 130), not as a failed analysis."""
+    try:
+        return kernel(*args)
+    except SystemError as exc:
+        if isinstance(exc.__cause__, KeyboardInterrupt):
+            raise exc.__cause__ from None
+        raise
+
+
 # ---------------------------------------------------------------------------- aero table
 # Rows are read in place (grid[row, k]): a row view would be a new array, reference-counted
 # on every call

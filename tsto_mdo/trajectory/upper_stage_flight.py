@@ -88,6 +88,7 @@ from ..physics.orbits import (
     yaw_loss_estimate,
 )
 from . import upper_stage_kernel as usk
+from .flight_kernel import call_compiled
 from .history import History
 from .losses import (
     DeltaVBudget,
@@ -275,8 +276,8 @@ class _Flight:
         """One segment to its first terminal event (``events``: rows of the kernel's event
         table, :func:`_event`)."""
         par = self.parameters(alpha, thrust)
-        status, t, y, count, t_ev, y_ev, steps, nfev = usk.fly_segment(
-            par, float(t0), np.asarray(y0, float), float(t_max), RTOL, ATOL,
+        status, t, y, count, t_ev, y_ev, steps, nfev = call_compiled(
+            usk.fly_segment, par, float(t0), np.asarray(y0, float), float(t_max), RTOL, ATOL,
             np.array(events, float), self.keep_history)
         self.nfev += int(nfev)
         if status == usk.ST_STEP_TOO_SMALL:
