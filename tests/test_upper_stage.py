@@ -11,6 +11,7 @@ from tsto_mdo.physics.orbits import MU_EQ314, InPlaneState, hohmann_delta_v, sso
 from tsto_mdo.trajectory.states import StageThrust, StagingState
 from tsto_mdo.trajectory.upper_stage import (HISTORY_DT, UpperStageInputs, fly_from_state,
                                              simulate_upper_stage)
+from tsto_mdo.trajectory.upper_stage_flight import inertial_staging
 
 # Thesis Table 4.1 upper stage: dry 308 kg, propellant 6000 kg, payload 250 kg, 39.8 kN, 338 s
 THRUST = StageThrust(thrust_vac=39.8e3, mass_flow=39.8e3 / (338.0 * G0), exit_area=0.58,
@@ -148,6 +149,39 @@ def test_staging_below_the_ground_raises_and_a_low_coast_is_a_negative_margin():
     assert r.coast_floor_margin < 0.0
     assert r.coast_floor_margin == pytest.approx(r.min_altitude - 80e3, abs=1e-6)  # its definition
     assert np.isfinite(r.propellant_remaining)
+
+
+def test_a_burn_into_the_ground_is_an_orbit_not_reached_with_its_margin():
+    """The steps cannot steer away from the ground: a slow, low staging (a heavy first stage,
+    as the dry-mass draws of cases/uq_baseline.toml give) is flown on through it and is a
+    result, orbit not reached, not an AnalysisError (the rule: an infeasible design is a
+    result). The self-steering solve still treats a trial law into the ground as an error."""
+    st = StagingState(170.0, 71e3, 1270.0, math.radians(79.0), 25e3)
+    state0, _, m0, m_burnout = inertial_staging(inputs(staging=st))
+    law = inputs(staging=st)
+    with pytest.raises(om.AnalysisError, match="hits the ground during burn 1"):
+        fly_from_state(state0, m0, m_burnout, THRUST, 600e3, law.steering_aoa, law.steering_duration,
+                       floor_is_error=False)
+    r = simulate_upper_stage(inputs(staging=st))
+    h = r.history
+    assert not r.reached
+    assert np.min(h.altitude[h.segment_slice("burn 1")]) < 0.0  # it did go through the ground
+    assert r.coast_floor_margin == pytest.approx(r.min_altitude - 80e3, abs=1e-6)
+    # the lowest point (an apsis, located by an event) against the 1 s history's lowest sample
+    assert r.min_altitude == pytest.approx(np.min(h.altitude), abs=100.0)
+    assert r.min_altitude < -80e3
+
+
+def test_a_dip_of_burn_1_below_the_floor_counts_in_the_margin():
+    """Burn 1 pitched down then up: its lowest point (gamma crossing 0 upwards, 45.0 km) lies
+    below the coast's (50.3 km, the cut-off climbing): the margin is that of the lower one."""
+    st = StagingState(170.0, 71e3, 1270.0, math.radians(79.0), 25e3)
+    r = simulate_upper_stage(inputs(staging=st, steering=((-33.0, 150.0), (30.0, 400.0))))
+    h = r.history
+    low_burn1 = np.min(h.altitude[h.segment_slice("burn 1")])
+    assert low_burn1 < np.min(h.altitude[h.segment_slice("coast")]) - 1e3
+    assert r.min_altitude == pytest.approx(low_burn1, abs=100.0)
+    assert r.coast_floor_margin < 0.0 and not r.reached
 
 
 def test_history_is_continuous_and_time_offset(baseline):

@@ -94,12 +94,13 @@ def simulate_upper_stage(inputs: UpperStageInputs, keep_history: bool = True,
         reached = res.reached and sol.feasible
         return dataclasses.replace(res, reached=reached, steering_parameters=sol.parameters,
                                    guidance_flights=sol.flights, guidance_warm_start=sol.warm_start)
-    # the steps: a coast below the floor is flown on and reported as a negative margin (an
-    # infeasible design is a result), as the self-steering modes do
+    # the steps: a coast below the floor, or a burn 1 into the ground (fixed steps cannot
+    # steer away from it), is flown on and reported as a negative margin (an infeasible
+    # design is a result), as the self-steering modes do with the coast
     res = fly_from_state(state0, m0, m_burnout, inputs.thrust, inputs.orbit_altitude,
                          inputs.steering_aoa, inputs.steering_duration, inputs.coast_floor_altitude,
                          keep_history, st.time, tri.inertial_azimuth, inputs.orbit_inclination, tri,
-                         inputs.steering_end_gamma, floor_is_error=False)
+                         inputs.steering_end_gamma, floor_is_error=False, ground_is_error=False)
     return dataclasses.replace(res, reached=res.reached and res.coast_floor_margin >= 0.0)
 
 

@@ -317,10 +317,10 @@ class _Flight:
                                 heading=np.full(n, self.heading), thrust=np.full(n, thrust))
         return sol
 
-    def burn_events(self):
+    def burn_events(self, ground_is_error: bool = True):
         def ground(t, y):
             return y[0] - R_EARTH
-        ground.terminal, ground.direction = True, -1
+        ground.terminal, ground.direction = ground_is_error, -1
 
         def floor(t, y):
             return y[4] - self.m_floor
@@ -331,11 +331,11 @@ class _Flight:
         burnout.terminal, burnout.direction = False, -1
         return [ground, floor, burnout]
 
-    def check_burn(self, sol, label):
+    def check_burn(self, sol, label, ground_is_error: bool = True):
         ground, floor, burnout = sol.t_events[-3:]
         if burnout.size and self.burnout is None:
             self.burnout = sol.y_events[-1][0]
-        if ground.size:
+        if ground.size and ground_is_error:
             raise AnalysisError(f"upper stage hits the ground during {label} (t = {ground[0]:.1f} s "
                                 "after staging): the staging state cannot be flown")
         if floor.size:
@@ -356,6 +356,14 @@ def _gamma_event(gamma_end, gamma_start):
     gamma_cross.terminal = True
     gamma_cross.direction = -1 if gamma_start > gamma_end else 1
     return gamma_cross
+
+
+def _dip_event():
+    """Non-terminal event: gamma crosses 0 upwards, a lowest point of the radius."""
+    def dip(t, y):
+        return y[3]
+    dip.terminal, dip.direction = False, 1
+    return dip
 
 
 def _apogee_event(r_t):
@@ -388,7 +396,7 @@ def fly_from_state(state: InPlaneState, m0: float, m_burnout: float, thrust: Sta
                    keep_history: bool = True, t_offset: float = 0.0, heading: float = 0.0,
                    inclination: float = math.nan, triangle: VelocityTriangle | None = None,
                    steering_end_gamma: Sequence[float] = (), *, steering_law=None,
-                   floor_is_error: bool = True) -> UpperStageResult:
+                   floor_is_error: bool = True, ground_is_error: bool = True) -> UpperStageResult:
     """Burn 1 -> coast to apogee -> burn 2 from an inertial in-plane ``state`` (section 3.2).
 
     ``m0`` is the mass at staging, ``m_burnout`` the dry + payload mass; time histories
@@ -399,7 +407,10 @@ def fly_from_state(state: InPlaneState, m0: float, m_burnout: float, thrust: Sta
     staging and the state vector, flown over the whole of burn 1 (guidance "optimal", see
     :mod:`tsto_mdo.trajectory.upper_stage_guidance`). ``floor_is_error = False``: a coast
     below ``coast_floor_altitude`` is flown on (the result's ``coast_floor_margin`` is then
-    negative) instead of raising; hitting the ground still raises.
+    negative) instead of raising; hitting the ground still raises unless ``ground_is_error =
+    False`` (the steps): burn 1 is then flown on through the ground as a point mass, like the
+    coast below the floor, and its lowest points (gamma crossing 0 upwards) count in the
+    margin, so a stage that would crash is an orbit not reached with a negative margin.
     """
     r_t = R_EARTH + orbit_altitude
     fl = _Flight(thrust.thrust_vac, thrust.mass_flow, r_t, m_burnout, keep_history, t_offset, heading)
@@ -426,6 +437,7 @@ def fly_from_state(state: InPlaneState, m0: float, m_burnout: float, thrust: Sta
         steps.append((steering_law, math.inf, math.nan))
     else:
         steps.append((0.0, math.inf, math.nan))
+    r_dip = math.inf  # lowest radius of burn 1 (counted with ground_is_error = False)
     for alpha, dur, gamma_end in steps:
         if done:
             break
@@ -433,9 +445,12 @@ def fly_from_state(state: InPlaneState, m0: float, m_burnout: float, thrust: Sta
         if ends_on_gamma and abs(y[3] - gamma_end) < GAMMA_END_TOL:
             continue  # already at the step's end angle: nothing to fly
         t_end = min(t + dur, t_cap)
-        events = [apogee] + ([_gamma_event(gamma_end, y[3])] if ends_on_gamma else [])
-        sol = fl.integrate("burn 1", alpha, T, t, y, t_end, events + fl.burn_events())
-        fl.check_burn(sol, "burn 1")
+        events = ([apogee] + ([_gamma_event(gamma_end, y[3])] if ends_on_gamma else [])
+                  + ([] if ground_is_error else [_dip_event()]))
+        sol = fl.integrate("burn 1", alpha, T, t, y, t_end, events + fl.burn_events(ground_is_error))
+        fl.check_burn(sol, "burn 1", ground_is_error)
+        if not ground_is_error and sol.t_events[-4].size:
+            r_dip = min(r_dip, float(np.min(sol.y_events[-4][:, 0])))
         t, y = sol.t[-1], sol.y[:, -1]
         done = sol.t_events[0].size > 0
         if not done and t >= t_cap:
@@ -461,6 +476,7 @@ def fly_from_state(state: InPlaneState, m0: float, m_burnout: float, thrust: Sta
     # lowest radius of the coast, continuous in the inputs (the optimizer keeps it above the
     # floor): the cut-off point when climbing, the perigee when descending at cut-off
     r_min = y[0] if y[3] >= 0.0 else min(y[0], apsides_scalar(y[0], y[2], y[3])[1])
+    r_min = min(r_min, r_dip)
     gamma_cutoff = float(y[3])  # >= 0: the coast climbs straight to apogee and cannot fail
     a_orbit = 1.0 / (2.0 / y[0] - y[2] ** 2 / MU_EQ314)
     period = 2.0 * math.pi * math.sqrt(max(a_orbit, y[0]) ** 3 / MU_EQ314)
