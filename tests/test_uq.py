@@ -239,3 +239,52 @@ def test_a_plan_without_one_at_a_time_rows_keeps_the_same_sample():
     np.testing.assert_array_equal(short.values[short.sample_rows()], full.values[full.sample_rows()])
     np.testing.assert_array_equal(full.values[full.oat_rows(1)[1]], [1.0, distributions.percentiles(
         cfg.uncertainty.parameters[1])[1]])  # parameter 1 at its 95th percentile, the other nominal
+
+
+def test_the_first_half_of_a_saltelli_sample_is_the_study_at_half_the_base_points():
+    """What the N versus 2N check relies on: SALib's scrambled Sobol' sequence of 2N base
+    points begins with that of N (same seed), so the first N blocks are the N study."""
+    d = 4
+    np.testing.assert_array_equal(unit_sample("sobol", d, 64, seed=3)[: 32 * (d + 2)],
+                                  unit_sample("sobol", d, 32, seed=3))
+
+
+def test_the_halving_check_on_the_ishigami_function():
+    """N = 1024 against 2N = 2048 on the Ishigami function (analytic indices above): the
+    half's indices are those of the 1024-point study (a second path: its own sample), and
+    every 2048-point index lies inside the 1024-point interval; moved by twice that
+    interval, an index is reported outside."""
+    names = ["x1", "x2", "x3"]
+    y = _ishigami(unit_sample("sobol", 3, 2048, seed=1))
+    full = analysis.sobol_indices(y, names, 0.95, seed=1)
+    half = analysis.sobol_halving(y, names, 0.95, 1, full)
+    alone = analysis.sobol_indices(_ishigami(unit_sample("sobol", 3, 1024, seed=1)), names, 0.95, seed=1)
+    assert half["base_samples"] == 1024
+    for n in names:
+        assert half["indices"][n]["S1"] == pytest.approx(alone[n]["S1"], abs=1e-12)
+        assert half["indices"][n]["ST"] == pytest.approx(alone[n]["ST"], abs=1e-12)
+    assert half["stable"] and half["outside"] == []
+    moved = {n: dict(v) for n, v in full.items()}
+    moved["x2"]["ST"] += 2.0 * half["indices"]["x2"]["ST_conf"]
+    again = analysis.sobol_halving(y, names, 0.95, 1, moved)
+    assert not again["stable"] and again["outside"] == ["x2 ST"]
+
+
+def test_the_sobol_study_s_probability_counts_the_a_and_b_rows_by_hand():
+    """Saltelli plans: the probability is the count of successful A and B rows (block k:
+    rows first + k (D + 2) and first + k (D + 2) + D + 1), failed analyses in the
+    denominator as failures -- counted here from the margins, not by summarise's path."""
+    params = [_uniform("uncertainty.cd0_subsonic", 0.9, 1.1), _uniform("uncertainty.base_drag", 0.8, 1.2)]
+    cfg = _config(method="sobol", samples=64, params=params)
+    plan = make_uq_plan(cfg)
+    rows = _synthetic_rows(plan, np.random.default_rng(5))
+    s = summarise(cfg, plan, rows)["success"]
+    block, first = len(params) + 2, plan.first_sample
+    ab = [first + k * block + j for k in range(64) for j in (0, block - 1)]
+    count = sum(1 for i in ab if rows[i]["status"] == "ok"
+                and rows[i]["return.downrange_at_landing_km"] <= 0.0
+                and rows[i]["upper_stage.propellant_remaining_kg"] >= 0.0
+                and rows[i]["upper_stage.orbit.reached"] == 1.0
+                and rows[i]["upper_stage.coast_floor_margin_km"] >= -1e-6)
+    assert any(rows[i]["status"] == "failed" for i in ab)
+    assert s["samples"] == 128 and s["count"] == count and 0 < count < 128

@@ -85,5 +85,20 @@ def sobol_indices(y: np.ndarray, names, level: float, seed: int, resamples: int 
     return {n: {k: float(res[k][j]) for k in ("S1", "S1_conf", "ST", "ST_conf")} for j, n in enumerate(names)}
 
 
+def sobol_halving(y: np.ndarray, names, level: float, seed: int, full: dict) -> dict | None:
+    """The indices of the first half of the Saltelli blocks -- the study at N/2 base points,
+    since the scrambled Sobol' sequence of N points begins with that of N/2 -- against
+    ``full`` (the indices at N): stable when every full index lies inside the N/2 estimate's
+    bootstrap interval. None below 4 base points."""
+    d = len(names)
+    half = np.size(y) // (d + 2) // 2
+    if half < 4:
+        return None
+    idx = sobol_indices(np.asarray(y, float)[: half * (d + 2)], names, level, seed)
+    outside = [f"{n} {k}" for n in names for k in ("S1", "ST")
+               if abs(full[n][k] - idx[n][k]) > idx[n][k + "_conf"]]
+    return {"base_samples": int(half), "indices": idx, "stable": not outside, "outside": outside}
+
+
 def finite_or_none(x):
     return x if isinstance(x, (int, float)) and math.isfinite(x) else None

@@ -51,8 +51,18 @@ def _sobol(s: dict) -> list[str]:
         lines += ["| parameter | S1 | +/- | ST | +/- |", "|---|---|---|---|---|"]
         rows = sorted(entry["indices"].items(), key=lambda kv: -kv[1]["ST"])
         lines += [f"| {n} | {v['S1']:.3f} | {v['S1_conf']:.3f} | {v['ST']:.3f} | {v['ST_conf']:.3f} |" for n, v in rows]
-        lines.append("")
+        lines += ["", *_halving(entry.get("half"), s["base_samples"]), ""]
     return lines
+
+
+def _halving(half: dict | None, n: int) -> list[str]:
+    if not half:
+        return []
+    h = half["base_samples"]
+    if half["stable"]:
+        return [f"Stable between N = {h} and 2N = {n}: every index at {n} lies inside the interval of the "
+                f"estimate from the first {h} base points."]
+    return [f"Not stable between N = {h} and 2N = {n}: outside the N = {h} interval: {', '.join(half['outside'])}."]
 
 
 def _oat(s: dict) -> list[str]:

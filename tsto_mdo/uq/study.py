@@ -170,7 +170,8 @@ def _sobol(rows, plan: UqPlan, level: float, seed: int, ok: np.ndarray) -> dict:
     """Indices per output; an output with failed or missing sample rows has none (the
     estimator needs every row of the Saltelli blocks), with the count said. The success
     indicator is defined on every run that ran (a failed analysis is 0), so its indices --
-    which parameters decide success -- exist whenever every row has run."""
+    which parameters decide success -- exist whenever every row has run. ``half``: the same
+    indices from the first N/2 base points, and whether those at N lie in their intervals."""
     sel = plan.sample_rows()
     out = {}
     missing = np.array([rows[i].get("status", "missing") == "missing" for i in sel])
@@ -182,7 +183,8 @@ def _sobol(rows, plan: UqPlan, level: float, seed: int, ok: np.ndarray) -> dict:
         elif np.ptp(y) == 0.0:
             out[key] = {"indices": None, "reason": f"the same value ({y[0]:g}) in every sample run"}
         else:
-            out[key] = {"indices": analysis.sobol_indices(y, plan.names, level, seed)}
+            idx = analysis.sobol_indices(y, plan.names, level, seed)
+            out[key] = {"indices": idx, "half": analysis.sobol_halving(y, plan.names, level, seed, idx)}
     return out
 
 
