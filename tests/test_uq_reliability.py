@@ -79,6 +79,7 @@ def test_the_loop_finds_the_shift_of_the_target_and_verifies_it(tmp_path):
     assert s[PROP] == pytest.approx(8.0 * stats.norm.ppf(level), rel=0.05)
     assert res.verification["probability"] >= 0.9 and len(set(seeds)) == 2  # a fresh sample
     assert (tmp_path / "reliability.json").is_file() and res.design_case.is_file()
+    assert (tmp_path / "reliability_rounds.png").is_file()
 
 
 def test_reliability_outside_0_1_is_exit_2(tmp_path, capsys):

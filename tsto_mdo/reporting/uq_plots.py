@@ -130,3 +130,42 @@ def plot_uq(summary: dict, plan, rows: list[dict], config, out_dir) -> list[Path
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     return [plot_margins(summary, rows, plan.probability_rows(), out), *plot_tornado(summary, out), *plot_sobol(summary, out)]
+
+
+def plot_reliability(record: dict, path) -> Path:
+    """`tsto close --reliability`: per round, the closed PMF (left) and the Monte Carlo
+    success probability with its Wilson interval (right), the target and the verification
+    sample (``record``: the reliability.json dict)."""
+    plt = _plt()
+    rounds = record["rounds"]
+    k = np.array([r["round"] for r in rounds])
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.8))
+    pmf = np.array([r["propellant_mass_fraction"] if r["closure"] == "closed" else math.nan for r in rounds], float)
+    a1.plot(k, pmf, "o-")
+    a1.set_xlabel("round")
+    a1.set_ylabel("closed upper-stage PMF")
+    a1.set_title("closure of each round (round 0: nominal margins)")
+    done = [r for r in rounds if r.get("success")]
+    if done:
+        p = np.array([r["success"]["probability"] for r in done])
+        lo = p - np.array([r["success"]["interval"][0] for r in done])
+        hi = np.array([r["success"]["interval"][1] for r in done]) - p
+        a2.errorbar([r["round"] for r in done], p, yerr=[lo, hi], fmt="o-", capsize=3, label="round's sample")
+    v = record.get("verification")
+    if v:
+        x = (k[-1] if k.size else 0) + 0.5
+        a2.errorbar([x], [v["probability"]], yerr=[[v["probability"] - v["interval"][0]],
+                    [v["interval"][1] - v["probability"]]], fmt="s", color="tab:green", capsize=3,
+                    label="verification (fresh sample)")
+    a2.axhline(record["target"], color="tab:red", lw=1, ls="--", label=f"target {record['target']}")
+    a2.set_xlabel("round")
+    a2.set_ylabel("probability of success")
+    a2.set_title(f"status: {record['status']}")
+    a2.legend(fontsize=8, loc="lower right")
+    for ax in (a1, a2):
+        ax.set_xticks(k)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -11,7 +11,8 @@ side (:func:`next_shifts`), each margin at the Bonferroni level 1 - (1 - a) / m 
 margins so that together they reach a, P raised by the sampling error of the study
 (:func:`aim`), and the design is closed again. The kept design is
 then assessed on a fresh sample (another seed): its probability and Wilson interval are the
-result, "verified" when that probability is at least P.
+result, "verified" when that probability is at least P. ``OUT/reliability.json`` records the
+rounds, ``OUT/reliability_rounds.png`` plots them (PMF and probability per round).
 
 Costs: every round is a closure (an optimisation) plus ``uncertainty.samples`` runs; the
 verification another ``samples`` runs.
@@ -139,6 +140,9 @@ def _finish(config, out: Path, target, rounds, kept, assessor) -> ReliabilityRes
     record = {"target": target, "status": status, "rounds": rounds, "verification": verification,
               "design_case": design_path.name if design_path else None}
     atomic_write_text(out / "reliability.json", json.dumps(record, indent=1, default=float) + "\n")
+    if rounds:
+        from ..reporting.uq_plots import plot_reliability
+        plot_reliability(record, out / "reliability_rounds.png")
     return ReliabilityResult(status, target, rounds, verification, design_path, _report(record))
 
 
