@@ -418,3 +418,17 @@ def test_component_end_angle_matches_function_and_has_its_partial():
     d = p.compute_totals(of=["upper_stage:propellant_remaining"], wrt=["upper_stage:steering:end_flight_path_angle"])
     g = d["upper_stage:propellant_remaining", "upper_stage:steering:end_flight_path_angle"][0]
     assert np.all(np.isfinite(g)) and abs(g[0]) > 1.0 and g[1] == 0.0  # kg/rad
+
+
+def test_an_event_scipy_cannot_locate_is_an_analysis_error(monkeypatch):
+    """scipy's solve_ivp locates events with brentq, which raises RuntimeError when it does not
+    converge in a step (seen in 5 of the 855 runs of cases/studies/uq_closed_baseline.toml, on
+    trial laws of the self-steering solve): that is an AnalysisError naming the segment, which
+    the solve backs off from, not a RuntimeError that fails the whole run."""
+    from tsto_mdo.trajectory import upper_stage_flight
+
+    def no_root(*args, **kwargs):
+        raise RuntimeError("Failed to converge after 100 iterations.")
+    monkeypatch.setattr(upper_stage_flight, "solve_ivp", no_root)
+    with pytest.raises(om.AnalysisError, match="event could not be located during burn 1"):
+        simulate_upper_stage(inputs())

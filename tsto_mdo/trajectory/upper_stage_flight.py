@@ -295,8 +295,11 @@ class _Flight:
                 gravity_loss_rate(g, gam), steering_loss_rate(thrust, alpha, m), a_t)
 
     def integrate(self, label, alpha, thrust, t0, y0, t_max, events):
-        sol = solve_ivp(self.rhs(alpha, thrust), (t0, t_max), y0, method="DOP853", rtol=RTOL,
-                        atol=ATOL, events=events, dense_output=self.keep_history)
+        try:
+            sol = solve_ivp(self.rhs(alpha, thrust), (t0, t_max), y0, method="DOP853", rtol=RTOL,
+                            atol=ATOL, events=events, dense_output=self.keep_history)
+        except RuntimeError as exc:  # scipy's event location (brentq) not converging in a step
+            raise AnalysisError(f"upper stage: an event could not be located during {label}: {exc}") from None
         if sol.status == -1:
             raise AnalysisError(f"upper stage: integration failed during {label}: {sol.message}")
         if self.keep_history and sol.t[-1] > t0:
