@@ -47,7 +47,10 @@ def test_shifted_constraints_replace_the_closure_margins():
 
 
 def _bound(design, name):
-    c = {c.name: c for c in design.optimize.constraints}[name]
+    """The shifted bound of a margin in a round's case; none set (round 0): the closure's own 0."""
+    c = {c.name: c for c in design.optimize.constraints}.get(name)
+    if c is None:
+        return 0.0
     return -float(c.upper) if name == DOWN else float(c.lower)
 
 
@@ -58,9 +61,10 @@ def test_the_loop_finds_the_shift_of_the_target_and_verifies_it(tmp_path):
     1 - (1 - 0.9131) / 2 = 0.9566 quantile of its scatter."""
     cfg = with_overrides(load_case(BASELINE), {"uncertainty.samples": 2000, "uncertainty.parameters": [
         {"name": "uncertainty.cd0_subsonic", "distribution": "uniform", "lower": 0.9, "upper": 1.1}]})
-    seeds = []
+    seeds, posed = [], []
 
     def closer(c, out):
+        posed.append(c.optimize.constraints)
         return "closed", 0.9 + 1e-3 * _bound(c, DOWN), c
 
     def assessor(design, out, seed):
@@ -73,6 +77,8 @@ def test_the_loop_finds_the_shift_of_the_target_and_verifies_it(tmp_path):
     res = close_reliable(cfg, tmp_path, 0.9, closer=closer, assessor=assessor)
     assert res.status == "verified" and len(res.rounds) == 2
     assert res.rounds[0]["success"]["probability"] < 0.5  # closed at the bounds: about 1/4
+    # round 0 is the case's own closure (no constraints posed: tsto close's reduced space applies)
+    assert posed[0] == () and {c.name for c in posed[1]} == {DOWN, PROP}
     s = res.rounds[1]["shifts"]
     level = 1.0 - (1.0 - aim(0.9, 2000)) / 2.0
     assert s[DOWN] == pytest.approx(5.0 * stats.norm.ppf(level), rel=0.05)

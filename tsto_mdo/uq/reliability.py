@@ -108,7 +108,10 @@ def close_reliable(path_or_config, out_dir, target: float, *, max_rounds: int = 
     assessor = assessor or (lambda c, o, seed: _assess(c, o, seed, procs=procs, progress=progress))
     shifts, rounds, kept = _margins(), [], None
     for k in range(max_rounds):
-        shifted = with_overrides(config, {"optimize.constraints": shifted_constraints(config, shifts)})
+        # round 0 (no shift) is the case's own closure, as `tsto close` poses it: with case
+        # constraints set, tsto_mdo.drivers.close.reduced_applies refuses the reduced space
+        shifted = (config if not any(shifts.values())
+                   else with_overrides(config, {"optimize.constraints": shifted_constraints(config, shifts)}))
         status, pmf, design = closer(shifted, out / f"round{k}")
         entry = {"round": k, "shifts": dict(shifts), "closure": status, "propellant_mass_fraction": pmf}
         rounds.append(entry)
