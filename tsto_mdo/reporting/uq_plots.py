@@ -140,8 +140,12 @@ def plot_reliability(record: dict, path) -> Path:
     rounds = record["rounds"]
     k = np.array([r["round"] for r in rounds])
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.8))
-    pmf = np.array([r["propellant_mass_fraction"] if r["closure"] == "closed" else math.nan for r in rounds], float)
-    a1.plot(k, pmf, "o-")
+    pmf = np.array([r["propellant_mass_fraction"] for r in rounds], float)
+    closed = np.array([r["closure"] == "closed" for r in rounds])
+    a1.plot(k[closed], pmf[closed], "o-", label="closed")
+    if (~closed).any():  # where the closure stopped, not a closed design
+        a1.plot(k[~closed], pmf[~closed], "x", color="tab:red", ms=9, label="not closed (where it stopped)")
+    a1.legend(fontsize=8)
     a1.set_xlabel("round")
     a1.set_ylabel("closed upper-stage PMF")
     a1.set_title("closure of each round (round 0: nominal margins)")
