@@ -91,3 +91,20 @@ def test_the_loop_finds_the_shift_of_the_target_and_verifies_it(tmp_path):
 def test_reliability_outside_0_1_is_exit_2(tmp_path, capsys):
     assert cli_main(["close", str(BASELINE), "--reliability", "1.5", "--out", str(tmp_path)]) == 2
     assert "--reliability 1.5" in capsys.readouterr().err
+
+
+def test_a_closure_off_its_shifted_bounds_is_not_closed():
+    """Seen on the baseline at P = 0.9 (reports/uncertainty.md): the round-1 closure ended on
+    the runway and in orbit but 96.5 km and 203.6 kg short of its shifted bounds (scaled worst
+    violation 20.36, the optimizer's tolerance 1e-4), and the closure said "closed" (its
+    feasibility is the summary's constraint table): the loop must not keep that design."""
+    from types import SimpleNamespace
+
+    from tsto_mdo.uq.reliability import closure_status
+
+    def result(status, violation):
+        return SimpleNamespace(status=status, worst_violation=violation, optimization=SimpleNamespace(
+            summary={"optimization": {"feasibility_tolerance": 1e-4}}))
+    assert closure_status(result("closed", 20.363815545473322)) == "cannot close"
+    assert closure_status(result("closed", 5e-5)) == "closed"
+    assert closure_status(result("not converged", 20.0)) == "not converged"

@@ -166,7 +166,17 @@ def _close(config, out: Path, *, free_ascent: bool, guidance: str | None):
     from ..drivers.close import close
     result = close(config, out, verbose=False, free_ascent=free_ascent, guidance=guidance)
     design = load_case(result.optimization.optimum_case) if result.optimization.optimum_case else config
-    return result.status, result.propellant_mass_fraction, design
+    return closure_status(result), result.propellant_mass_fraction, design
+
+
+def closure_status(result) -> str:
+    """The closure's status, "cannot close" when it meets the runway and orbit but not the
+    shifted bounds it was posed (the closure's "feasible" is the summary's constraint table,
+    which knows no case constraint): worst violation above the optimizer's tolerance."""
+    tol = float(result.optimization.summary.get("optimization", {}).get("feasibility_tolerance", 0.0))
+    if result.status == "closed" and result.worst_violation > max(tol, 1e-9):
+        return "cannot close"
+    return result.status
 
 
 def _assess(config, out: Path, seed: int, *, procs: int, progress: bool):
