@@ -47,7 +47,10 @@ def test_shifted_constraints_replace_the_closure_margins():
 
 
 def _bound(design, name):
-    c = {c.name: c for c in design.optimize.constraints}[name]
+    """The shifted bound of a margin in a round's case; none set (round 0): the closure's own 0."""
+    c = {c.name: c for c in design.optimize.constraints}.get(name)
+    if c is None:
+        return 0.0
     return -float(c.upper) if name == DOWN else float(c.lower)
 
 
@@ -58,9 +61,10 @@ def test_the_loop_finds_the_shift_of_the_target_and_verifies_it(tmp_path):
     1 - (1 - 0.9131) / 2 = 0.9566 quantile of its scatter."""
     cfg = with_overrides(load_case(BASELINE), {"uncertainty.samples": 2000, "uncertainty.parameters": [
         {"name": "uncertainty.cd0_subsonic", "distribution": "uniform", "lower": 0.9, "upper": 1.1}]})
-    seeds = []
+    seeds, posed = [], []
 
     def closer(c, out):
+        posed.append(c.optimize.constraints)
         return "closed", 0.9 + 1e-3 * _bound(c, DOWN), c
 
     def assessor(design, out, seed):
@@ -73,14 +77,34 @@ def test_the_loop_finds_the_shift_of_the_target_and_verifies_it(tmp_path):
     res = close_reliable(cfg, tmp_path, 0.9, closer=closer, assessor=assessor)
     assert res.status == "verified" and len(res.rounds) == 2
     assert res.rounds[0]["success"]["probability"] < 0.5  # closed at the bounds: about 1/4
+    # round 0 is the case's own closure (no constraints posed: tsto close's reduced space applies)
+    assert posed[0] == () and {c.name for c in posed[1]} == {DOWN, PROP}
     s = res.rounds[1]["shifts"]
     level = 1.0 - (1.0 - aim(0.9, 2000)) / 2.0
     assert s[DOWN] == pytest.approx(5.0 * stats.norm.ppf(level), rel=0.05)
     assert s[PROP] == pytest.approx(8.0 * stats.norm.ppf(level), rel=0.05)
     assert res.verification["probability"] >= 0.9 and len(set(seeds)) == 2  # a fresh sample
     assert (tmp_path / "reliability.json").is_file() and res.design_case.is_file()
+    assert (tmp_path / "reliability_rounds.png").is_file()
 
 
 def test_reliability_outside_0_1_is_exit_2(tmp_path, capsys):
     assert cli_main(["close", str(BASELINE), "--reliability", "1.5", "--out", str(tmp_path)]) == 2
     assert "--reliability 1.5" in capsys.readouterr().err
+
+
+def test_a_closure_off_its_shifted_bounds_is_not_closed():
+    """Seen on the baseline at P = 0.9 (reports/uncertainty.md): the round-1 closure ended on
+    the runway and in orbit but 96.5 km and 203.6 kg short of its shifted bounds (scaled worst
+    violation 20.36, the optimizer's tolerance 1e-4), and the closure said "closed" (its
+    feasibility is the summary's constraint table): the loop must not keep that design."""
+    from types import SimpleNamespace
+
+    from tsto_mdo.uq.reliability import closure_status
+
+    def result(status, violation):
+        return SimpleNamespace(status=status, worst_violation=violation, optimization=SimpleNamespace(
+            summary={"optimization": {"feasibility_tolerance": 1e-4}}))
+    assert closure_status(result("closed", 20.363815545473322)) == "cannot close"
+    assert closure_status(result("closed", 5e-5)) == "closed"
+    assert closure_status(result("not converged", 20.0)) == "not converged"

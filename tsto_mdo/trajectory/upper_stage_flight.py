@@ -301,15 +301,17 @@ class _Flight:
                             load_factor=np.full(n, thrust) / (yy[4] * G0), heat_flux=zero,
                             heading=np.full(n, self.heading), thrust=np.full(n, thrust))
 
-    def burn_events(self):
-        """Ground and mass floor (terminal), real burnout (recorded only)."""
-        return [_event(usk.EV_STATE, 0, R_EARTH, -1, True), _event(usk.EV_STATE, 4, self.m_floor, -1, True),
+    def burn_events(self, ground_is_error: bool = True):
+        """Ground (terminal unless flown through) and mass floor (terminal), real burnout
+        (recorded only)."""
+        return [_event(usk.EV_STATE, 0, R_EARTH, -1, ground_is_error),
+                _event(usk.EV_STATE, 4, self.m_floor, -1, True),
                 _event(usk.EV_STATE, 4, self.m_burnout, -1, False)]
 
-    def check_burn(self, seg, label):
+    def check_burn(self, seg, label, ground_is_error: bool = True):
         if seg.count[-1] and self.burnout is None:
             self.burnout = seg.y_events[-1]
-        if seg.count[-3]:
+        if seg.count[-3] and ground_is_error:
             raise AnalysisError(f"upper stage hits the ground during {label} (t = {seg.t_events[-3]:.1f} s "
                                 "after staging): the staging state cannot be flown")
         if seg.count[-2]:
@@ -374,7 +376,7 @@ def fly_from_state(state: InPlaneState, m0: float, m_burnout: float, thrust: Sta
                    keep_history: bool = True, t_offset: float = 0.0, heading: float = 0.0,
                    inclination: float = math.nan, triangle: VelocityTriangle | None = None,
                    steering_end_gamma: Sequence[float] = (), *, steering_law=None,
-                   floor_is_error: bool = True) -> UpperStageResult:
+                   floor_is_error: bool = True, ground_is_error: bool = True) -> UpperStageResult:
     """Burn 1 -> coast to apogee -> burn 2 from an inertial in-plane ``state`` (section 3.2).
 
     ``m0`` is the mass at staging, ``m_burnout`` the dry + payload mass; time histories
@@ -385,7 +387,10 @@ def fly_from_state(state: InPlaneState, m0: float, m_burnout: float, thrust: Sta
     (:class:`~tsto_mdo.trajectory.upper_stage_guidance.LinearTangentSteering`), flown over
     the whole of burn 1 (guidance "optimal"). ``floor_is_error = False``: a coast
     below ``coast_floor_altitude`` is flown on (the result's ``coast_floor_margin`` is then
-    negative) instead of raising; hitting the ground still raises.
+    negative) instead of raising; hitting the ground still raises unless ``ground_is_error =
+    False`` (the steps): burn 1 is then flown on through the ground as a point mass, like the
+    coast below the floor, and its lowest points (gamma crossing 0 upwards) count in the
+    margin, so a stage that would crash is an orbit not reached with a negative margin.
     """
     r_t = R_EARTH + orbit_altitude
     fl = _Flight(thrust.thrust_vac, thrust.mass_flow, r_t, m_burnout, keep_history, t_offset, heading)
@@ -395,8 +400,8 @@ def fly_from_state(state: InPlaneState, m0: float, m_burnout: float, thrust: Sta
     y = np.array([state.radius, state.range_angle, state.velocity, state.flight_path_angle,
                   m0, 0.0, 0.0, 0.0])
     steps = _burn1_steps(steering_aoa, steering_duration, steering_end_gamma, steering_law)
-    t_burn1, y = _burn1(fl, y, steps, m0, orbit_altitude)
-    times, t, y = _coast(fl, t_burn1, y, coast_floor_altitude, floor_is_error)
+    t_burn1, y, r_dip = _burn1(fl, y, steps, m0, orbit_altitude, ground_is_error)
+    times, t, y = _coast(fl, t_burn1, y, coast_floor_altitude, floor_is_error, r_dip)
     t, y = _burn2(fl, t, y, orbit_altitude)
     times.update(burn1=t_burn1, burn2=t - t_burn1 - times["coast"])
     return _result(y, times, fl, state, thrust, m0, m_burnout, inclination, triangle, t_offset)
@@ -416,9 +421,10 @@ def _burn1_steps(steering_aoa, steering_duration, steering_end_gamma, steering_l
     return steps + [(0.0, math.inf, math.nan)]
 
 
-def _burn1(fl: _Flight, y, steps, m0: float, orbit_altitude: float):
-    """Burn 1 until the osculating apogee reaches the target: (its end time, state)."""
-    t, r_t = 0.0, fl.r_target
+def _burn1(fl: _Flight, y, steps, m0: float, orbit_altitude: float, ground_is_error: bool = True):
+    """Burn 1 until the osculating apogee reaches the target: (its end time, state, its lowest
+    radius where gamma turns upwards: counted only when flown through the ground, else inf)."""
+    t, r_t, r_dip = 0.0, fl.r_target, math.inf
     t_cap = (m0 - fl.m_floor) / fl.mass_flow  # powered time available incl. virtual propellant
     done = apsis_crossing(y[0], y[2], y[3], r_t) >= 0.0  # already on an orbit reaching the target
     for alpha, dur, gamma_end in steps:
@@ -428,16 +434,21 @@ def _burn1(fl: _Flight, y, steps, m0: float, orbit_altitude: float):
         if ends_on_gamma and abs(y[3] - gamma_end) < GAMMA_END_TOL:
             continue  # already at the step's end angle: nothing to fly
         events = [_apogee_event(r_t)] + ([_gamma_event(gamma_end, y[3])] if ends_on_gamma else [])
-        seg = fl.integrate("burn 1", alpha, fl.thrust_vac, t, y, min(t + dur, t_cap), events + fl.burn_events())
-        fl.check_burn(seg, "burn 1")
+        dip = len(events)  # gamma crossing 0 upwards: a lowest point (recorded only)
+        events += [] if ground_is_error else [_event(usk.EV_STATE, 3, 0.0, 1, False)]
+        seg = fl.integrate("burn 1", alpha, fl.thrust_vac, t, y, min(t + dur, t_cap),
+                           events + fl.burn_events(ground_is_error))
+        fl.check_burn(seg, "burn 1", ground_is_error)
+        if not ground_is_error and seg.hit(dip):
+            r_dip = min(r_dip, float(seg.y_events[dip][0]))
         t, y, done = seg.t, seg.y, seg.hit(0)
         if not done and t >= t_cap:
             raise AnalysisError("upper stage: time cap during burn 1: the apogee never reached "
                                 f"{orbit_altitude / 1e3:.0f} km, even on virtual propellant")
-    return t, y
+    return t, y, r_dip
 
 
-def _coast(fl: _Flight, t, y, coast_floor_altitude: float, floor_is_error: bool):
+def _coast(fl: _Flight, t, y, coast_floor_altitude: float, floor_is_error: bool, r_dip: float = math.inf):
     """Coast to apogee: (the times and margins of the result, end time, end state)."""
     r_floor = R_EARTH + coast_floor_altitude
     # not floor_is_error: fly on below the floor, even through the ground (a point-mass
@@ -449,6 +460,7 @@ def _coast(fl: _Flight, t, y, coast_floor_altitude: float, floor_is_error: bool)
     # lowest radius of the coast, continuous in the inputs (the optimizer keeps it above the
     # floor): the cut-off point when climbing, the perigee when descending at cut-off
     r_min = y[0] if y[3] >= 0.0 else min(y[0], apsides_scalar(y[0], y[2], y[3])[1])
+    r_min = min(r_min, r_dip)  # a burn 1 flown through the ground: its lowest point counts
     gamma_cutoff = float(y[3])  # >= 0: the coast climbs straight to apogee and cannot fail
     a_orbit = 1.0 / (2.0 / y[0] - y[2] ** 2 / MU_EQ314)
     period = 2.0 * math.pi * math.sqrt(max(a_orbit, y[0]) ** 3 / MU_EQ314)

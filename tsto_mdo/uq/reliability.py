@@ -11,7 +11,8 @@ side (:func:`next_shifts`), each margin at the Bonferroni level 1 - (1 - a) / m 
 margins so that together they reach a, P raised by the sampling error of the study
 (:func:`aim`), and the design is closed again. The kept design is
 then assessed on a fresh sample (another seed): its probability and Wilson interval are the
-result, "verified" when that probability is at least P.
+result, "verified" when that probability is at least P. ``OUT/reliability.json`` records the
+rounds, ``OUT/reliability_rounds.png`` plots them (PMF and probability per round).
 
 Costs: every round is a closure (an optimisation) plus ``uncertainty.samples`` runs; the
 verification another ``samples`` runs.
@@ -108,7 +109,10 @@ def close_reliable(path_or_config, out_dir, target: float, *, max_rounds: int = 
     assessor = assessor or (lambda c, o, seed: _assess(c, o, seed, procs=procs, progress=progress))
     shifts, rounds, kept = _margins(), [], None
     for k in range(max_rounds):
-        shifted = with_overrides(config, {"optimize.constraints": shifted_constraints(config, shifts)})
+        # round 0 (no shift) is the case's own closure, as `tsto close` poses it: with case
+        # constraints set, tsto_mdo.drivers.close.reduced_applies refuses the reduced space
+        shifted = (config if not any(shifts.values())
+                   else with_overrides(config, {"optimize.constraints": shifted_constraints(config, shifts)}))
         status, pmf, design = closer(shifted, out / f"round{k}")
         entry = {"round": k, "shifts": dict(shifts), "closure": status, "propellant_mass_fraction": pmf}
         rounds.append(entry)
@@ -140,6 +144,9 @@ def _finish(config, out: Path, target, rounds, kept, assessor) -> ReliabilityRes
     record = {"target": target, "status": status, "rounds": rounds, "verification": verification,
               "design_case": design_path.name if design_path else None}
     atomic_write_text(out / "reliability.json", json.dumps(record, indent=1, default=float) + "\n")
+    if rounds:
+        from ..reporting.uq_plots import plot_reliability
+        plot_reliability(record, out / "reliability_rounds.png")
     return ReliabilityResult(status, target, rounds, verification, design_path, _report(record))
 
 
@@ -160,7 +167,17 @@ def _close(config, out: Path, *, free_ascent: bool, guidance: str | None):
     from ..drivers.close import close
     result = close(config, out, verbose=False, free_ascent=free_ascent, guidance=guidance)
     design = load_case(result.optimization.optimum_case) if result.optimization.optimum_case else config
-    return result.status, result.propellant_mass_fraction, design
+    return closure_status(result), result.propellant_mass_fraction, design
+
+
+def closure_status(result) -> str:
+    """The closure's status, "cannot close" when it meets the runway and orbit but not the
+    shifted bounds it was posed (the closure's "feasible" is the summary's constraint table,
+    which knows no case constraint): worst violation above the optimizer's tolerance."""
+    tol = float(result.optimization.summary.get("optimization", {}).get("feasibility_tolerance", 0.0))
+    if result.status == "closed" and result.worst_violation > max(tol, 1e-9):
+        return "cannot close"
+    return result.status
 
 
 def _assess(config, out: Path, seed: int, *, procs: int, progress: bool):
