@@ -1,6 +1,5 @@
 """Mass estimating relations (thesis section 2.3, Eq. 2.17-2.32, Table 2.1) and X-15 check."""
 import numpy as np
-import openmdao.api as om
 import pytest
 from openmdao.utils.assert_utils import assert_check_partials
 
