@@ -1,10 +1,11 @@
 """Throughput of a planform DOE (aspect-ratio factors x LE sweeps, 4 x 4 = 16 cases by
 default, `--levels 8` for 64): serial vs `--procs 2` (MPI), in cases per second, and the
-speed-up. Each case builds its own aero table (the planform changes), so this is the cost
+speed-up (the 2-rank efficiency). `--closed`: the same sweep with every point closed
+(``each_case = "close_guided"``, the self-steering upper stage), in closed points per minute. Each case builds its own aero table (the planform changes), so this is the cost
 of a real planform sweep. MPI start-up (mpirun, imports and set-up on every rank, ~2-3 s)
 is included, so small sweeps do not gain.
 
-    python benchmarks/bench_doe.py [--procs N] [--levels L]
+    python benchmarks/bench_doe.py [--procs N] [--levels L] [--closed]
 """
 from __future__ import annotations
 
@@ -22,6 +23,7 @@ SWEEP = f"""extends = "{(ROOT / 'cases' / 'baseline.toml').as_posix()}"
 name = "bench_doe_planform"
 [doe]
 generator = "full_factorial"
+{{each_case}}
 [[doe.factors]]
 name = "wing.aspect_ratio_factor"
 levels = {{levels}}
@@ -52,15 +54,19 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--procs", type=int, default=2)
     parser.add_argument("--levels", type=int, default=4, help="levels per factor (cases = levels^2)")
+    parser.add_argument("--closed", action="store_true", help="close every point (close_guided)")
     args = parser.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="bench_doe_"))
     try:
         case = tmp / "sweep.toml"
-        case.write_text(SWEEP.format(levels=args.levels))
+        case.write_text(SWEEP.format(levels=args.levels,
+                                     each_case='each_case = "close_guided"' if args.closed else ""))
+        per, unit = (60.0, "closed points/min") if args.closed else (1.0, "cases/s")
+
         def describe(res, wall):
             n = len(res.records)
-            return n / wall, (f"{n} cases ({res.n_ok} ok, {res.n_failed} failed) in {wall:.2f} s "
-                              f"-> {n / wall:.2f} cases/s")
+            return per * n / wall, (f"{n} cases ({res.n_ok} ok, {res.n_failed} failed) in {wall:.2f} s "
+                                    f"-> {per * n / wall:.2f} {unit}")
         serial_against_parallel(case, tmp, args.procs, describe)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
