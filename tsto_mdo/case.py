@@ -58,8 +58,8 @@ CASE_NAME_ALLOWED = ("1 to 100 letters, digits, '_', '-', '+' or '.', starting w
 
 @section
 class CaseInfo:
-    name: str = spec()
-    description: str = spec("")
+    name: str = spec(doc="the case's name, and its output folder out/<name>/")
+    description: str = spec("", doc="free text shown in the reports")
 
     def __post_init__(self):
         if not CASE_NAME.fullmatch(self.name):
@@ -68,70 +68,78 @@ class CaseInfo:
 
 @section
 class LaunchSite:
-    name: str = spec("unnamed site")
-    latitude_deg: float = spec(44.0, lo=-90.0, hi=90.0)
-    elevation_m: float = spec(0.0, lo=-500.0, hi=5000.0)
+    name: str = spec("unnamed site", doc="the site's name in the reports and DOE sweeps")
+    latitude_deg: float = spec(44.0, lo=-90.0, hi=90.0,
+                               doc="geodetic latitude of the runway (launch azimuth, Eq. 3.22; Earth rotation)")
+    elevation_m: float = spec(0.0, lo=-500.0, hi=5000.0, doc="runway elevation above sea level")
 
 
 @section
 class Mission:
-    orbit_altitude_km: float = spec(600.0, lo=150.0, hi=2000.0)
-    # "sso" = sun-synchronous inclination from J2 (Eq. 3.20-3.21), or a number in degrees
-    orbit_inclination_deg: float | Literal["sso"] = spec("sso", lo=0.0, hi=180.0)
-    payload_mass_kg: float = spec(250.0, lo=0.0, hi=1.0e5)
+    orbit_altitude_km: float = spec(600.0, lo=150.0, hi=2000.0, doc="target circular orbit altitude")
+    orbit_inclination_deg: float | Literal["sso"] = spec("sso", lo=0.0, hi=180.0,
+                                                         doc='"sso" = sun-synchronous inclination from J2 (Eq. '
+                                                             '3.20-3.21), or a number in degrees')
+    payload_mass_kg: float = spec(250.0, lo=0.0, hi=1.0e5, doc="payload carried to orbit")
     launch_site: LaunchSite = spec(LaunchSite)
-    # which solution of Eq. 3.23 the launch takes: "north" (azimuth in [-90, 90] deg) or "south"
-    launch_heading: Literal["north", "south"] = spec("north")
+    launch_heading: Literal["north", "south"] = spec("north",
+                                                     doc='which solution of Eq. 3.23 the launch takes: "north" '
+                                                         '(azimuth in [-90, 90] deg) or "south"')
 
 
 @section
 class Engine:
-    fuel: Literal["RP-1"] = spec("RP-1")
-    oxidizer: Literal["H2O2", "LOX"] = spec("H2O2")
-    # mass fraction of H2O2 in the peroxide/water oxidizer (ignored for LOX)
-    oxidizer_concentration: float = spec(0.90, lo=0.70, hi=1.0)
-    mixture_ratio: float = spec(7.0, lo=0.5, hi=15.0, lo_open=True)
-    chamber_pressure_MPa: float = spec(10.0, lo=0.3, hi=40.0)
+    fuel: Literal["RP-1"] = spec("RP-1", doc="fuel of the stage's engines")
+    oxidizer: Literal["H2O2", "LOX"] = spec("H2O2", doc="oxidizer: hydrogen peroxide (with water) or liquid oxygen")
+    oxidizer_concentration: float = spec(0.90, lo=0.70, hi=1.0,
+                                         doc="mass fraction of H2O2 in the peroxide/water oxidizer (ignored for LOX)")
+    mixture_ratio: float = spec(7.0, lo=0.5, hi=15.0, lo_open=True, doc="oxidizer / fuel mass ratio (O/F)")
+    chamber_pressure_MPa: float = spec(10.0, lo=0.3, hi=40.0, doc="combustion chamber pressure p_c")
     mass_flow_kg_s: float = spec(10.0, lo=0.0, hi=2000.0, lo_open=True, doc="per engine")
     exit_diameter_m: float = spec(0.5, lo=0.0, hi=5.0, lo_open=True, doc="per engine")
-    count: int = spec(1, lo=1, hi=50)
-    thrust_quality_factor: float = spec(0.93, lo=0.5, hi=1.0)
+    count: int = spec(1, lo=1, hi=50, doc="number of identical engines of the stage")
+    thrust_quality_factor: float = spec(0.93, lo=0.5, hi=1.0, doc="zeta_F on thrust and Isp, Eq. 2.8")
 
 
 @section
 class Tanks:
     """Propellant tank pressurisation (Eq. 2.22-2.24)."""
-    tank_pressure_MPa: float = spec(0.3, lo=0.05, hi=5.0)
-    pressurant_gas: Literal["helium", "nitrogen"] = spec("helium")
-    pressurant_temperature_K: float = spec(300.0, lo=20.0, hi=500.0)
-    pressurant_pressure_MPa: float = spec(20.0, lo=1.0, hi=70.0)
-    # Densities override the built-in propellant table when set (> 0).
-    fuel_density_kg_m3: float = spec(0.0, lo=0.0, hi=2000.0)
-    oxidizer_density_kg_m3: float = spec(0.0, lo=0.0, hi=2000.0)
+    tank_pressure_MPa: float = spec(0.3, lo=0.05, hi=5.0, doc="propellant tank pressure, Eq. 2.22")
+    pressurant_gas: Literal["helium", "nitrogen"] = spec("helium", doc="pressurant gas, Eq. 2.22-2.24")
+    pressurant_temperature_K: float = spec(300.0, lo=20.0, hi=500.0,
+                                           doc="pressurant storage temperature, Eq. 2.22-2.23")
+    pressurant_pressure_MPa: float = spec(20.0, lo=1.0, hi=70.0, doc="pressurant storage pressure, Eq. 2.22-2.23")
+    fuel_density_kg_m3: float = spec(0.0, lo=0.0, hi=2000.0,
+                                     doc="fuel density; overrides the built-in propellant table when > 0")
+    oxidizer_density_kg_m3: float = spec(0.0, lo=0.0, hi=2000.0,
+                                         doc="oxidizer density; overrides the built-in propellant table when > 0")
 
 
 @section
 class Fuselage:
-    diameter_m: float = spec(2.4, lo=0.3, hi=10.0)
-    layout: Literal["series", "parallel"] = spec("series")
-    nose_length_to_diameter: float = spec(1.4, lo=0.5, hi=5.0)
-    # Wing position (the tail arm l_v of Eq. 2.31, the lattice, the wave-drag area
-    # distribution): the wing point named by wing_position_reference sits
-    # wing_position_to_base_m ahead of the fuselage base (physics.geometry.wing_root_te_to_base).
-    # "root_trailing_edge": the theoretical root's trailing edge (0 = flush, as the thesis's
-    # figures); "mac_quarter_chord": the MAC's quarter-chord point, a rule that keeps the
-    # wing's aerodynamic centre (and the tail arm) in place when the planform changes.
-    wing_position_reference: Literal["root_trailing_edge", "mac_quarter_chord"] = spec("root_trailing_edge")
-    wing_position_to_base_m: float = spec(0.0, lo=-20.0, hi=50.0)
-    # an existing airframe's fuselage length; 0 = derived from the packaging (Eq. 2.15)
-    length_m: float = spec(0.0, lo=0.0, hi=200.0)
-    # boat-tail: the section tapers over boattail_length_m to a flat base of this
-    # (area-equivalent) diameter; 0 = a flat base of the whole section
-    base_diameter_m: float = spec(0.0, lo=0.0, hi=10.0)
-    boattail_length_m: float = spec(0.0, lo=0.0, hi=50.0)
-    # nose-cap radius of a blunted nose (its stagnation drag, tsto_mdo.physics.bluntness);
-    # 0 = the sharp tangent ogive of Eq. 2.16. At most the fuselage radius
-    nose_radius_m: float = spec(0.0, lo=0.0, hi=5.0)
+    diameter_m: float = spec(2.4, lo=0.3, hi=10.0, doc="fuselage (and, in series, tank) diameter")
+    layout: Literal["series", "parallel"] = spec("series",
+                                                 doc='where the upper stage sits: "series" (behind the first-stage '
+                                                     'tanks) or "parallel" (beside them, Fig. 2.5)')
+    nose_length_to_diameter: float = spec(1.4, lo=0.5, hi=5.0,
+                                          doc="tangent-ogive nose length / fuselage diameter, Eq. 2.16")
+    wing_position_reference: Literal["root_trailing_edge", "mac_quarter_chord"] = spec(
+        "root_trailing_edge",
+        doc='the wing point wing_position_to_base_m places: "root_trailing_edge" (of the theoretical root) or '
+            '"mac_quarter_chord" (keeps the aerodynamic centre when the planform changes)')
+    wing_position_to_base_m: float = spec(0.0, lo=-20.0, hi=50.0,
+                                          doc="wing point (wing_position_reference) ahead of the fuselage base; sets "
+                                              "the tail arm l_v of Eq. 2.31 (0 = flush)")
+    length_m: float = spec(0.0, lo=0.0, hi=200.0,
+                           doc="an existing airframe's fuselage length; 0 = derived from the packaging (Eq. 2.15)")
+    base_diameter_m: float = spec(0.0, lo=0.0, hi=10.0,
+                                  doc="boat-tail: area-equivalent diameter of the flat base it tapers to; 0 = a flat "
+                                      "base of the whole section")
+    boattail_length_m: float = spec(0.0, lo=0.0, hi=50.0,
+                                    doc="boat-tail length the section tapers over to base_diameter_m (0 = none)")
+    nose_radius_m: float = spec(0.0, lo=0.0, hi=5.0,
+                                doc="nose-cap radius of a blunted nose (its stagnation drag); 0 = the sharp tangent "
+                                    "ogive of Eq. 2.16; at most the fuselage radius")
 
     def __post_init__(self):
         if self.base_diameter_m > 0.0 and self.boattail_length_m <= 0.0:
@@ -151,13 +159,17 @@ class Fuselage:
 @section
 class WingPanel:
     """One spanwise wing panel; ``span_m`` counts both (mirrored) halves."""
-    root_chord_m: float = spec(lo=0.0, hi=50.0, lo_open=True)
-    tip_chord_m: float = spec(lo=0.0, hi=50.0)
-    span_m: float = spec(lo=0.0, hi=100.0, lo_open=True)
-    le_sweep_deg: float = spec(lo=-10.0, hi=85.0)
-    thickness_to_chord: float = spec(0.08, lo=0.01, hi=0.3)
-    le_radius_to_chord: float = spec(0.01, lo=0.0, hi=0.1, lo_open=True)
-    max_thickness_location: float = spec(0.4, lo=0.1, hi=0.7)
+    root_chord_m: float = spec(lo=0.0, hi=50.0, lo_open=True, doc="panel's inboard (theoretical) chord")
+    tip_chord_m: float = spec(lo=0.0, hi=50.0, doc="panel's outboard chord (taper ratio at most 1)")
+    span_m: float = spec(lo=0.0, hi=100.0, lo_open=True, doc="panel span, both mirrored halves")
+    le_sweep_deg: float = spec(lo=-10.0, hi=85.0, doc="leading-edge sweep")
+    thickness_to_chord: float = spec(0.08, lo=0.01, hi=0.3,
+                                     doc="section thickness / chord (wing mass Eq. 2.29, friction form factor, wave "
+                                         "drag)")
+    le_radius_to_chord: float = spec(0.01, lo=0.0, hi=0.1, lo_open=True,
+                                     doc="leading-edge radius / chord (its stagnation drag)")
+    max_thickness_location: float = spec(0.4, lo=0.1, hi=0.7,
+                                         doc="chordwise position of the maximum thickness / chord (form factor)")
 
 
 @section
@@ -167,23 +179,24 @@ class Wing:
 
 @section
 class VerticalTail:
-    root_chord_m: float = spec(2.5, lo=0.0, hi=30.0, lo_open=True)
-    tip_chord_m: float = spec(1.0, lo=0.0, hi=30.0)
-    span_m: float = spec(2.2, lo=0.0, hi=30.0, lo_open=True)
-    le_sweep_deg: float = spec(45.0, lo=0.0, hi=80.0)
-    thickness_to_chord: float = spec(0.06, lo=0.01, hi=0.3)
-    rudder_to_tail_area: float = spec(0.25, lo=0.0, hi=1.0)
-    # tail root trailing edge ahead of the fuselage base (places the tail for l_v, Eq. 2.31);
-    # negative: the fin overhangs the base
-    root_te_to_base_m: float = spec(0.0, lo=-20.0, hi=50.0)
-    # identical fins of this planform (2 = twin fins at +/- lateral_position_m), their cant
-    # from the vertical, section and blunt trailing-edge base (physics.shapes.LiftingSurface);
-    # one or a mirrored pair: the symmetric lattice takes no other (aero.avl.validate_geometry)
-    count: int = spec(1, lo=1, hi=2)
-    cant_deg: float = spec(0.0, lo=-90.0, hi=90.0)
-    section: Literal["naca", "diamond", "wedge"] = spec("naca")
-    base_thickness_to_chord: float = spec(0.0, lo=0.0, hi=0.3)
-    lateral_position_m: float = spec(0.0, lo=0.0, hi=50.0)
+    root_chord_m: float = spec(2.5, lo=0.0, hi=30.0, lo_open=True, doc="fin root chord")
+    tip_chord_m: float = spec(1.0, lo=0.0, hi=30.0, doc="fin tip chord")
+    span_m: float = spec(2.2, lo=0.0, hi=30.0, lo_open=True, doc="fin height")
+    le_sweep_deg: float = spec(45.0, lo=0.0, hi=80.0, doc="fin leading-edge sweep")
+    thickness_to_chord: float = spec(0.06, lo=0.01, hi=0.3, doc="fin section thickness / chord")
+    rudder_to_tail_area: float = spec(0.25, lo=0.0, hi=1.0, doc="S_r / S_v, Eq. 2.31")
+    root_te_to_base_m: float = spec(0.0, lo=-20.0, hi=50.0,
+                                    doc="tail root trailing edge ahead of the fuselage base (places the tail for "
+                                        "l_v, Eq. 2.31); negative: the fin overhangs the base")
+    count: int = spec(1, lo=1, hi=2,
+                      doc="identical fins of this planform: 1 on the centreline, 2 = twin fins at +/- "
+                          "lateral_position_m")
+    cant_deg: float = spec(0.0, lo=-90.0, hi=90.0, doc="fin cant from the vertical (twin fins only)")
+    section: Literal["naca", "diamond", "wedge"] = spec("naca",
+                                                        doc="fin section shape (friction form factor, wave drag)")
+    base_thickness_to_chord: float = spec(0.0, lo=0.0, hi=0.3,
+                                          doc="blunt trailing-edge base thickness / chord (its base drag)")
+    lateral_position_m: float = spec(0.0, lo=0.0, hi=50.0, doc="spanwise offset of twin fins from the centreline")
 
     def __post_init__(self):
         _single_fin_on_centreline("first_stage.vertical_tail", self.count, self.cant_deg,
@@ -205,19 +218,23 @@ class Surface:
     """A horizontal tail, canard or further fin (exposed planform, physics.shapes.LiftingSurface):
     ``span_m`` is a horizontal surface's tip-to-tip span or a fin's height; the root trailing
     edge sits ``root_te_to_base_m`` ahead of the fuselage base (negative: aft of it)."""
-    role: Literal["horizontal_tail", "canard", "vertical_fin"] = spec()
-    root_chord_m: float = spec(lo=0.0, hi=50.0, lo_open=True)
-    tip_chord_m: float = spec(lo=0.0, hi=50.0)
-    span_m: float = spec(lo=0.0, hi=100.0, lo_open=True)
-    le_sweep_deg: float = spec(lo=-10.0, hi=85.0)
-    thickness_to_chord: float = spec(0.06, lo=0.01, hi=0.3)
-    max_thickness_location: float = spec(0.4, lo=0.1, hi=0.7)
-    section: Literal["naca", "diamond", "wedge"] = spec("naca")
-    base_thickness_to_chord: float = spec(0.0, lo=0.0, hi=0.3)
-    count: int = spec(1, lo=1, hi=2)  # a fin: one or a mirrored pair (as the vertical tail)
-    cant_deg: float = spec(0.0, lo=-90.0, hi=90.0)
-    root_te_to_base_m: float = spec(0.0, lo=-20.0, hi=100.0)
-    lateral_position_m: float = spec(0.0, lo=0.0, hi=50.0)
+    role: Literal["horizontal_tail", "canard", "vertical_fin"] = spec(doc="what the surface is")
+    root_chord_m: float = spec(lo=0.0, hi=50.0, lo_open=True, doc="exposed root chord")
+    tip_chord_m: float = spec(lo=0.0, hi=50.0, doc="tip chord")
+    span_m: float = spec(lo=0.0, hi=100.0, lo_open=True,
+                         doc="a horizontal surface's tip-to-tip span, or a fin's height")
+    le_sweep_deg: float = spec(lo=-10.0, hi=85.0, doc="leading-edge sweep")
+    thickness_to_chord: float = spec(0.06, lo=0.01, hi=0.3, doc="section thickness / chord")
+    max_thickness_location: float = spec(0.4, lo=0.1, hi=0.7,
+                                         doc="chordwise position of the maximum thickness / chord (form factor)")
+    section: Literal["naca", "diamond", "wedge"] = spec("naca", doc="section shape (friction form factor, wave drag)")
+    base_thickness_to_chord: float = spec(0.0, lo=0.0, hi=0.3,
+                                          doc="blunt trailing-edge base thickness / chord (its base drag)")
+    count: int = spec(1, lo=1, hi=2, doc="a fin: one or a mirrored pair (as the vertical tail); other roles 1")
+    cant_deg: float = spec(0.0, lo=-90.0, hi=90.0, doc="cant from the vertical (a pair of fins only)")
+    root_te_to_base_m: float = spec(0.0, lo=-20.0, hi=100.0,
+                                    doc="root trailing edge ahead of the fuselage base (negative: aft of it)")
+    lateral_position_m: float = spec(0.0, lo=0.0, hi=50.0, doc="spanwise offset of a pair of fins from the centreline")
 
     def __post_init__(self):
         if self.role != "vertical_fin" and self.count != 1:
@@ -231,34 +248,37 @@ class Surface:
 @section
 class FairingSpec:
     """A pod, fairing, canopy or body flap housing on the fuselage (physics.shapes.Fairing)."""
-    name: str = spec("fairing")
-    count: int = spec(1, lo=1, hi=8)
-    length_m: float = spec(lo=0.0, hi=100.0, lo_open=True)
+    name: str = spec("fairing", doc="the fairing's name in the reports")
+    count: int = spec(1, lo=1, hi=8, doc="identical fairings of this shape")
+    length_m: float = spec(lo=0.0, hi=100.0, lo_open=True, doc="length, each")
     wetted_area_m2: float = spec(lo=0.0, hi=5000.0, lo_open=True, doc="each")
     frontal_area_m2: float = spec(0.0, lo=0.0, hi=500.0, doc="maximum cross-section, each")
     base_area_m2: float = spec(0.0, lo=0.0, hi=500.0, doc="flat aft base, each")
-    aft_end_to_base_m: float = spec(0.0, lo=-20.0, hi=100.0)
+    aft_end_to_base_m: float = spec(0.0, lo=-20.0, hi=100.0,
+                                    doc="aft end ahead of the fuselage base (negative: aft of it)")
 
 
 @section
 class Reference:
     """Reference values of the aerodynamic coefficients; 0 = the wing's (planform area, span, MAC)."""
-    area_m2: float = spec(0.0, lo=0.0, hi=5000.0)
-    span_m: float = spec(0.0, lo=0.0, hi=200.0)
-    chord_m: float = spec(0.0, lo=0.0, hi=100.0)
+    area_m2: float = spec(0.0, lo=0.0, hi=5000.0,
+                          doc="reference area of the coefficients; 0 = the wing's planform area")
+    span_m: float = spec(0.0, lo=0.0, hi=200.0, doc="reference span; 0 = the wing span")
+    chord_m: float = spec(0.0, lo=0.0, hi=100.0, doc="reference chord; 0 = the wing's MAC")
 
 
 @section
 class Structure:
-    ultimate_load_factor: float = spec(7.5, lo=1.0, hi=20.0)
-    dive_dynamic_pressure_kPa: float = spec(50.0, lo=1.0, hi=500.0)
-    # Maximum Mach number at sea level used by the tail relation (Eq. 2.31, M_H)
-    max_mach_sea_level: float = spec(1.0, lo=0.1, hi=5.0)
+    ultimate_load_factor: float = spec(7.5, lo=1.0, hi=20.0, doc="n_ult of the wing and tail masses (Eq. 2.29, 2.31)")
+    dive_dynamic_pressure_kPa: float = spec(50.0, lo=1.0, hi=500.0,
+                                            doc="dive dynamic pressure q_L of the fuselage mass, Eq. 2.30")
+    max_mach_sea_level: float = spec(1.0, lo=0.1, hi=5.0,
+                                     doc="maximum Mach number at sea level of the tail relation (Eq. 2.31, M_H)")
 
 
 @section
 class FirstStage:
-    propellant_mass_kg: float = spec(30000.0, lo=0.0, hi=1.0e7, lo_open=True)
+    propellant_mass_kg: float = spec(30000.0, lo=0.0, hi=1.0e7, lo_open=True, doc="first-stage propellant loaded")
     engine: Engine = spec(Engine)
     tanks: Tanks = spec(Tanks)
     fuselage: Fuselage = spec(Fuselage)
@@ -284,36 +304,38 @@ class FirstStage:
 
 @section
 class SteeringStep:
-    aoa_deg: float = spec(lo=-45.0, hi=45.0)
-    duration_s: float = spec(lo=0.0, hi=3000.0)
-    # optional: the step also ends when the (inertial, in-plane) flight-path angle crosses
-    # this value, so a pitch-over stops at the same attitude whatever the staging state;
-    # the duration is then an upper bound ("none" = the step lasts its duration)
-    end_flight_path_angle_deg: float | Literal["none"] = spec("none", lo=-90.0, hi=90.0)
+    aoa_deg: float = spec(lo=-45.0, hi=45.0, doc="angle of attack held during the step")
+    duration_s: float = spec(lo=0.0, hi=3000.0,
+                             doc="step duration (an upper bound when end_flight_path_angle_deg is set)")
+    end_flight_path_angle_deg: float | Literal["none"] = spec(
+        "none", lo=-90.0, hi=90.0,
+        doc='the step also ends when the inertial in-plane flight-path angle crosses this ("none" = it lasts its '
+            'duration)')
 
 
 @section
 class UpperStage:
-    propellant_mass_kg: float = spec(6000.0, lo=0.0, hi=1.0e6, lo_open=True)
+    propellant_mass_kg: float = spec(6000.0, lo=0.0, hi=1.0e6, lo_open=True,
+                                     doc="upper-stage propellant loaded (solver.size_to_orbit: the initial guess)")
     engine: Engine = spec(Engine)
     tanks: Tanks = spec(Tanks)
-    # ESPA payload box length (section 2.2): 38 in
-    payload_length_m: float = spec(0.97, lo=0.0, hi=20.0)
-    # diameter the upper-stage tanks are sized with (Eq. 2.12-2.13); 0 = the fuselage
-    # diameter, as the thesis for the series layout; the parallel layout needs a value
-    diameter_m: float = spec(0.0, lo=0.0, hi=10.0)
+    payload_length_m: float = spec(0.97, lo=0.0, hi=20.0, doc="ESPA payload box length (section 2.2): 38 in")
+    diameter_m: float = spec(0.0, lo=0.0, hi=10.0,
+                             doc="diameter the upper-stage tanks are sized with (Eq. 2.12-2.13); 0 = the fuselage "
+                                 "diameter (series layout); the parallel layout needs a value")
     steering: tuple[SteeringStep, ...] = spec(())
-    # the coast to apogee may not dip below this altitude: top of the atmosphere, where the
-    # planar drag-free upper-stage model stops being valid; a coast below it is flown on and
-    # reported as a negative upper_stage.coast_floor_margin_km (orbit not reached)
-    coast_floor_altitude_km: float = spec(80.0, lo=0.0, hi=1000.0)
-    # burn-1 steering: "steps" = the angle-of-attack steps of `steering` (the thesis's
-    # profile); "optimal" = a linear-tangent pitch law solved on every flight for the least
-    # propellant with the coast kept above coast_floor_altitude_km
-    # (tsto_mdo/trajectory/upper_stage_guidance.py); "dymos" = the optimal-control
-    # reference (slow, needs dymos). "optimal" and "dymos" fly no `steering` steps: steps
-    # inherited through `extends` are dropped, steps set beside the guidance are refused.
-    guidance: Literal["steps", "optimal", "dymos"] = spec("steps")
+    # the top of the atmosphere: below it the planar drag-free upper-stage model stops being
+    # valid; a coast below it is flown on (orbit not reached), a smooth margin for optimizers
+    coast_floor_altitude_km: float = spec(80.0, lo=0.0, hi=1000.0,
+                                          doc="lowest altitude the coast to apogee may reach (top of the "
+                                              "atmosphere); below it: a negative upper_stage.coast_floor_margin_km")
+    # "optimal" (tsto_mdo/trajectory/upper_stage_guidance.py) keeps the coast above
+    # coast_floor_altitude_km; "dymos" is slow and needs dymos. Neither flies `steering` steps:
+    # steps inherited through `extends` are dropped, steps set beside the guidance are refused.
+    guidance: Literal["steps", "optimal", "dymos"] = spec("steps",
+                                                          doc='burn-1 steering: "steps" (the `steering` steps, the '
+                                                              'thesis profile), "optimal" (linear-tangent law, least '
+                                                              'propellant) or "dymos" (optimal-control reference)')
 
 
 # First-stage trajectory settings (thesis 3.1, 5.3, 5.4). The sub-tables are defined
@@ -321,9 +343,9 @@ class UpperStage:
 @section
 class Takeoff:
     """Segment 1: ground run and rotation/climb to the screen height (3.1.1)."""
-    max_aoa_landing_gear_deg: float = spec(25.0, lo=5.0, hi=40.0)  # alpha_max,LG, Eq. 3.6
-    rolling_friction: float = spec(0.02, lo=0.0, hi=0.1)  # tyre rolling coefficient (dry concrete)
-    screen_height_ft: float = spec(50.0, lo=0.0, hi=500.0)  # end of the take-off (3.1.1)
+    max_aoa_landing_gear_deg: float = spec(25.0, lo=5.0, hi=40.0, doc="alpha_max,LG, Eq. 3.6")
+    rolling_friction: float = spec(0.02, lo=0.0, hi=0.1, doc="tyre rolling coefficient (dry concrete)")
+    screen_height_ft: float = spec(50.0, lo=0.0, hi=500.0, doc="end of the take-off (3.1.1)")
 
 
 @section
@@ -343,107 +365,119 @@ class Ascent:
     parametrisation that keeps the thesis law at its default removes it (a finer
     ``aero.alpha_step_deg`` shrinks it).
     """
-    pullup_delay_s: float = spec(0.0, lo=0.0, hi=120.0)
-    pullup_extra_aoa_deg: float = spec(0.0, lo=-10.0, hi=20.0)
+    pullup_delay_s: float = spec(0.0, lo=0.0, hi=120.0,
+                                 doc="climb at the take-off flight-path angle before the pull-up (0 = the thesis's "
+                                     "law)")
+    pullup_extra_aoa_deg: float = spec(0.0, lo=-10.0, hi=20.0,
+                                       doc="angle of attack above alpha of max L/D during the pull-up (0 = the "
+                                           "thesis's law)")
 
 
 @section
 class Reentry:
     """Segment 4: three re-entry phases (3.1.4, Fig. 3.4)."""
-    entry_altitude_km: float = spec(86.0, lo=60.0, hi=150.0)  # end of the coast (3.1.3)
-    max_aoa_deg: float = spec(40.0, lo=5.0, hi=60.0)  # phase 1 alpha_max (stall / [22])
-    reference_heat_flux_kW_m2: float = spec(90.0, lo=1.0, hi=2000.0, lo_open=True)  # phase 2, [7]
-    # heat-flux tracking feedback gain on ln(q/q_ref) [1/s]; removes integration drift
-    heat_flux_gain_per_s: float = spec(0.2, lo=0.0, hi=10.0)
-    pullout_mach: float = spec(2.5, lo=0.3, hi=10.0)  # phase 3 ends at this Mach
-    heat_flux_n1: float = spec(0.5, lo=0.0, hi=2.0)  # Eq. 3.7 density exponent
-    heat_flux_n2: float = spec(3.0, lo=1.0, hi=5.0)  # Eq. 3.7 velocity exponent
-    wall_temperature_ratio: float = spec(0.0, lo=0.0, hi=0.99)  # g_w, Eq. 3.8
-    # Load-limited return (0 = off, the thesis's guidance): from re-entry to the end of the
-    # glide, alpha is lowered wherever the segment's law would pull more than this load factor
-    # n = (L cos a + D sin a)/(m g0), the quantity the structure is sized for
-    # (structure.ultimate_load_factor = 1.5 x the limit load); the turn's bank stays as set
-    max_load_factor: float = spec(0.0, lo=0.0, hi=50.0)
-    # floor of the re-entry dive: return.reentry_floor_margin_km = lowest altitude of the dive
-    # (the re-entry phases and the turn down to its bottom) minus this (above the runway), a
-    # smooth margin for optimizers and sweeps; a dive through the runway altitude is flown on
-    # through a virtual terrain, so the margin goes negative instead of the analysis failing
-    floor_altitude_km: float = spec(0.0, lo=0.0, hi=60.0)
+    entry_altitude_km: float = spec(86.0, lo=60.0, hi=150.0, doc="end of the coast (3.1.3)")
+    max_aoa_deg: float = spec(40.0, lo=5.0, hi=60.0, doc="phase 1 alpha_max (stall / [22])")
+    reference_heat_flux_kW_m2: float = spec(90.0, lo=1.0, hi=2000.0, lo_open=True,
+                                            doc="phase 2 heat flux tracked, Eq. 3.7 ([7])")
+    heat_flux_gain_per_s: float = spec(0.2, lo=0.0, hi=10.0,
+                                       doc="heat-flux tracking feedback gain on ln(q/q_ref); removes integration "
+                                           "drift")
+    pullout_mach: float = spec(2.5, lo=0.3, hi=10.0, doc="phase 3 ends at this Mach")
+    heat_flux_n1: float = spec(0.5, lo=0.0, hi=2.0, doc="Eq. 3.7 density exponent")
+    heat_flux_n2: float = spec(3.0, lo=1.0, hi=5.0, doc="Eq. 3.7 velocity exponent")
+    wall_temperature_ratio: float = spec(0.0, lo=0.0, hi=0.99, doc="g_w, Eq. 3.8")
+    max_load_factor: float = spec(0.0, lo=0.0, hi=50.0,
+                                  doc="load-limited return: alpha lowered from re-entry to the end of the glide "
+                                      "wherever n = (L cos a + D sin a)/(m g0) would exceed this (0 = off, the "
+                                      "thesis's guidance)")
+    # the dive: the re-entry phases and the turn down to its bottom. A margin, not a failure,
+    # for optimizers and sweeps: a dive through the runway altitude is flown on through a
+    # virtual terrain, so the margin goes negative instead of the analysis failing
+    floor_altitude_km: float = spec(0.0, lo=0.0, hi=60.0,
+                                    doc="floor of the re-entry dive above the runway: return.reentry_floor_margin_km "
+                                        "= lowest dive altitude minus this")
 
 
 @section
 class Turn:
     """Segment 5: unpowered turn back to the runway (3.1.5, Eq. 3.9-3.11)."""
-    aoa_deg: float = spec(25.0, lo=0.0, hi=45.0)
-    bank_deg: float = spec(45.0, lo=5.0, hi=85.0)
-    heading_change_deg: float = spec(180.0, lo=90.0, hi=180.0)
+    aoa_deg: float = spec(25.0, lo=0.0, hi=45.0, doc="angle of attack of the turn")
+    bank_deg: float = spec(45.0, lo=5.0, hi=85.0, doc="bank angle of the turn")
+    heading_change_deg: float = spec(180.0, lo=90.0, hi=180.0, doc="heading change at which the turn ends")
 
 
 @section
 class Glideback:
     """Segment 6: glide at alpha of max L/D to the screen height (3.1.6)."""
-    screen_height_ft: float = spec(50.0, lo=0.0, hi=500.0)
+    screen_height_ft: float = spec(50.0, lo=0.0, hi=500.0, doc="end of the glide, start of the flare")
 
 
 @section
 class Landing:
     """Segment 7: flare at constant alpha to gamma = 0, braking run (3.1.7, Eq. 3.12-3.13)."""
-    flare_aoa_deg: float = spec(15.0, lo=0.0, hi=40.0)
-    max_friction: float = spec(0.8, lo=0.1, hi=1.2)  # mu_max, dry runway 0.7-0.9 [28]
-    braking_fraction: float = spec(0.9, lo=0.1, hi=1.0)  # mu_b / mu_max, Ruijgrok [27]
+    flare_aoa_deg: float = spec(15.0, lo=0.0, hi=40.0, doc="constant angle of attack of the flare")
+    max_friction: float = spec(0.8, lo=0.1, hi=1.2, doc="mu_max, dry runway 0.7-0.9 [28]")
+    braking_fraction: float = spec(0.9, lo=0.1, hi=1.0, doc="mu_b / mu_max, Ruijgrok [27]")
 
 
 @section
 class Boostback:
     """Section 5.4: a reserve of first-stage propellant burnt at the start of the glide."""
-    reserve_fraction: float = spec(0.0, lo=0.0, hi=0.3)  # of the first-stage propellant
+    reserve_fraction: float = spec(0.0, lo=0.0, hi=0.3,
+                                   doc="share of the first-stage propellant kept for a burn at the start of the "
+                                       "glide")
 
 
 @section
 class ReverseTakeoff:
     """Section 5.3: climb in the negative downrange direction, then pitch over the top."""
-    enabled: bool = spec(False)
-    initial_flight_path_angle_deg: float = spec(35.0, lo=5.0, hi=85.0)
-    pitch_over_altitude_km: float = spec(16.0, lo=1.0, hi=60.0)
-    pitch_over_aoa_deg: float = spec(25.0, lo=1.0, hi=45.0)  # constant alpha of the pitch-over
+    enabled: bool = spec(False, doc="fly the reverse take-off of section 5.3")
+    initial_flight_path_angle_deg: float = spec(35.0, lo=5.0, hi=85.0,
+                                                doc="flight-path angle of the climb before the pitch-over")
+    pitch_over_altitude_km: float = spec(16.0, lo=1.0, hi=60.0, doc="altitude where the pitch-over starts")
+    pitch_over_aoa_deg: float = spec(25.0, lo=1.0, hi=45.0, doc="constant alpha of the pitch-over")
 
 
 @section
 class AirLaunch:
     """Validation case of section 3.3: release from a carrier aircraft, no take-off or turn."""
-    enabled: bool = spec(False)
-    altitude_km: float = spec(11.0, lo=0.0, hi=30.0)
-    velocity_m_s: float = spec(250.0, lo=50.0, hi=1000.0)
-    flight_path_angle_deg: float = spec(0.0, lo=-30.0, hi=60.0)
+    enabled: bool = spec(False, doc="fly the air-launch validation case of section 3.3")
+    altitude_km: float = spec(11.0, lo=0.0, hi=30.0, doc="release altitude")
+    velocity_m_s: float = spec(250.0, lo=50.0, hi=1000.0, doc="release speed")
+    flight_path_angle_deg: float = spec(0.0, lo=-30.0, hi=60.0, doc="flight-path angle at release")
 
 
 @section
 class TimeCaps:
     """Upper bound on each segment's duration [s]; exceeding one is an AnalysisError."""
-    takeoff_s: float = spec(300.0, lo=1.0, hi=1.0e4)
-    ascent_s: float = spec(1000.0, lo=1.0, hi=1.0e4)
-    coast_s: float = spec(2000.0, lo=1.0, hi=1.0e5)
-    reentry_s: float = spec(1500.0, lo=1.0, hi=1.0e5)
-    turn_s: float = spec(1000.0, lo=1.0, hi=1.0e4)
-    glideback_s: float = spec(5000.0, lo=1.0, hi=1.0e5)
-    landing_s: float = spec(600.0, lo=1.0, hi=1.0e4)
+    takeoff_s: float = spec(300.0, lo=1.0, hi=1.0e4, doc="longest take-off")
+    ascent_s: float = spec(1000.0, lo=1.0, hi=1.0e4, doc="longest ascent")
+    coast_s: float = spec(2000.0, lo=1.0, hi=1.0e5, doc="longest coast")
+    reentry_s: float = spec(1500.0, lo=1.0, hi=1.0e5, doc="longest re-entry")
+    turn_s: float = spec(1000.0, lo=1.0, hi=1.0e4, doc="longest turn")
+    glideback_s: float = spec(5000.0, lo=1.0, hi=1.0e5, doc="longest glide back")
+    landing_s: float = spec(600.0, lo=1.0, hi=1.0e4, doc="longest landing")
 
 
 @section
 class Trajectory:
-    staging_flight_path_angle_deg: float = spec(79.0, lo=0.0, hi=90.0)
-    # curvature term (V/r) cos(gamma) in Eq. 3.2 (a flat non-rotating Earth when false)
-    include_curvature: bool = spec(False)
-    # first-stage integrator relative tolerance (Dormand-Prince 5(4)); the absolute tolerances
-    # scale with it (trajectory/first_stage.py _ATOL, set for 1e-7). Chosen for finite-
-    # difference quality (benchmarks/bench_flight_side_by_side.py --fd-noise, baseline, 41
+    staging_flight_path_angle_deg: float = spec(79.0, lo=0.0, hi=90.0,
+                                                doc="flight-path angle at which the first stage releases the upper "
+                                                    "stage")
+    include_curvature: bool = spec(False,
+                                   doc="curvature term (V/r) cos(gamma) in Eq. 3.2 (a flat non-rotating Earth when "
+                                       "false)")
+    # the absolute tolerances scale with it (trajectory/first_stage.py _ATOL, set for 1e-7).
+    # Chosen for finite-difference quality (benchmarks/bench_flight_side_by_side.py --fd-noise, baseline, 41
     # points over +-0.02 deg of staging angle and +-8 kg of propellant, RMS residual from a
     # quadratic): downrange at landing 0.77 / 0.11 / 0.02 m and staging speed 3.8 / 0.6 /
     # 0.13 mm/s at 1e-7 / 1e-8 / 1e-9, for 3,600 / 5,700 / 9,700 right-hand sides. At 1e-9
     # the component's forward difference (relative step 1e-4) of the staging speed against
     # the staging angle is within 1 % (30 % at 1e-7), and the compiled flight still costs
     # about a fortieth of the old SciPy one at 1e-7
-    rtol: float = spec(1.0e-9, lo=1.0e-12, hi=1.0e-3)
+    rtol: float = spec(1.0e-9, lo=1.0e-12, hi=1.0e-3,
+                       doc="first-stage integrator relative tolerance (Dormand-Prince 5(4))")
     takeoff: Takeoff = spec(Takeoff)
     ascent: Ascent = spec(Ascent)
     reentry: Reentry = spec(Reentry)
@@ -458,50 +492,54 @@ class Trajectory:
 
 @section
 class Aero:
-    backend: Literal["avl", "vspaero"] = spec("avl")
-    include_base_drag: bool = spec(True)
-    # Subsonic reference condition for the flight Reynolds number (friction, Eq. 2.42):
-    # standard atmosphere at this altitude, flown at each table Mach (mid subsonic glide)
-    reference_altitude_m: float = spec(10000.0, lo=0.0, hi=30000.0)
-    # Equivalent sand roughness for the friction cut-off Reynolds number (Raymer Tab. 12.5)
-    surface_roughness_m: float = spec(6.34e-6, lo=0.0, hi=1e-3, lo_open=True)
-    # Vortex-lattice mesh per half model (AVL); defaults from the convergence study (avl.AVLMesh)
-    vlm_wing_chordwise: int = spec(8, lo=2, hi=50)
-    vlm_wing_spanwise: int = spec(16, lo=4, hi=100)
-    vlm_body_chordwise: int = spec(12, lo=2, hi=60)
-    vlm_body_spanwise: int = spec(4, lo=2, hi=30)
-    # VSPAERO lattice (backend = "vspaero"): panels per half-wing spanwise / chordwise and on
-    # the nose plate, wake-relaxation iterations (VSPAERO runs at least 3); defaults from its
-    # mesh study (tsto_mdo.aero.vsp_model.VSPMesh, tsto_mdo.aero.vspaero)
-    vsp_wing_spanwise: int = spec(64, lo=6, hi=100)
-    vsp_wing_chordwise: int = spec(24, lo=4, hi=50)
-    vsp_nose_chordwise: int = spec(8, lo=2, hi=50)
-    vsp_wake_iterations: int = spec(3, lo=3, hi=50)
-    # Subsonic friction drag C_D,f: "buildup" = the skin-friction component build-up (any back
-    # end); "vspaero" = VSPAERO's own viscous zero-lift drag of the wetted vehicle, the thesis's
-    # "default method of VSPAERO" (section 2.4.1; needs backend = "vspaero")
-    friction_source: Literal["buildup", "vspaero"] = spec("buildup")
+    backend: Literal["avl", "vspaero"] = spec("avl", doc="vortex-lattice code of the lift and induced drag")
+    include_base_drag: bool = spec(True, doc="add the base drag of every flat base to the tables")
+    reference_altitude_m: float = spec(10000.0, lo=0.0, hi=30000.0,
+                                       doc="altitude of the standard atmosphere giving the subsonic flight Reynolds "
+                                           "number (friction, Eq. 2.42)")
+    surface_roughness_m: float = spec(6.34e-6, lo=0.0, hi=1e-3, lo_open=True,
+                                      doc="equivalent sand roughness for the friction cut-off Reynolds number "
+                                          "(Raymer Tab. 12.5)")
+    # AVL mesh defaults from the convergence study (avl.AVLMesh)
+    vlm_wing_chordwise: int = spec(8, lo=2, hi=50, doc="AVL wing panels chordwise, per half model")
+    vlm_wing_spanwise: int = spec(16, lo=4, hi=100, doc="AVL wing panels spanwise, per half model")
+    vlm_body_chordwise: int = spec(12, lo=2, hi=60, doc="AVL body panels chordwise")
+    vlm_body_spanwise: int = spec(4, lo=2, hi=30, doc="AVL body panels spanwise")
+    # VSPAERO lattice defaults from its mesh study (tsto_mdo.aero.vsp_model.VSPMesh, tsto_mdo.aero.vspaero)
+    vsp_wing_spanwise: int = spec(64, lo=6, hi=100, doc="VSPAERO panels per half-wing spanwise")
+    vsp_wing_chordwise: int = spec(24, lo=4, hi=50, doc="VSPAERO panels per half-wing chordwise")
+    vsp_nose_chordwise: int = spec(8, lo=2, hi=50, doc="VSPAERO panels on the nose plate")
+    vsp_wake_iterations: int = spec(3, lo=3, hi=50, doc="VSPAERO wake-relaxation iterations (it runs at least 3)")
+    friction_source: Literal["buildup", "vspaero"] = spec("buildup",
+                                                          doc='subsonic friction drag C_D,f: "buildup" (component '
+                                                              'build-up) or "vspaero" (the VSPAERO viscous drag, '
+                                                              'section 2.4.1; needs backend = "vspaero")')
     # Table grids (tables.py). No transonic correction: the table interpolates across M = 1.
     mach_subsonic: tuple[float, ...] = spec((0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95),
-                                            lo=0.0, hi=0.99, min_items=2)
+                                            lo=0.0, hi=0.99, min_items=2,
+                                            doc="subsonic Mach grid of the tables (increasing, below 1)")
     mach_supersonic: tuple[float, ...] = spec((1.05, 1.1, 1.2, 1.4, 1.6, 1.8, 2.0, 2.5, 3.0, 3.5,
                                                4.0, 4.5, 5.0, 5.5, 6.0, 7.0, 8.0, 10.0, 12.0,
-                                               15.0, 20.0), lo=1.0, hi=30.0, min_items=2)
-    alpha_min_deg: float = spec(-10.0, lo=-30.0, hi=0.0)
-    alpha_max_deg: float = spec(45.0, lo=10.0, hi=60.0)
-    alpha_step_deg: float = spec(1.0, lo=0.1, hi=5.0, lo_open=True)
-    # supersonic wave drag (tsto_mdo.physics.wave_drag): "raymer" = Raymer Eq. 12.44-12.45 (E_WD x
-    # the Sears-Haack drag of A_max and length, his Mach/sweep factor); "mean"/"max" = thesis
-    # Eq. 2.48 as printed (E_WD = V_R/V_SH) with A the mean area (thesis text) or A_max
-    wave_drag_area: Literal["raymer", "mean", "max"] = spec("raymer")
-    # Wave drag frozen above this Mach (Mach independence; Eq. 2.48 crosses zero near M 12)
-    wave_drag_mach_hold: float = spec(8.0, lo=1.5, hi=11.0)
-    # excrescence, leakage and protuberance drag as a fraction of the friction and form drag
-    # (tsto_mdo.aero.drag_buildup): Raymer (Aircraft Design, "leakage and protuberance drag")
+                                               15.0, 20.0), lo=1.0, hi=30.0, min_items=2,
+                                              doc="supersonic Mach grid of the tables (increasing, from 1, reaching "
+                                                  "20)")
+    alpha_min_deg: float = spec(-10.0, lo=-30.0, hi=0.0, doc="lowest angle of attack of the tables")
+    alpha_max_deg: float = spec(45.0, lo=10.0, hi=60.0, doc="highest angle of attack of the tables")
+    alpha_step_deg: float = spec(1.0, lo=0.1, hi=5.0, lo_open=True, doc="angle-of-attack step of the tables")
+    wave_drag_area: Literal["raymer", "mean", "max"] = spec("raymer",
+                                                            doc='supersonic wave drag: "raymer" (Raymer Eq. '
+                                                                '12.44-12.45) or thesis Eq. 2.48 with the "mean" or '
+                                                                '"max" area')
+    wave_drag_mach_hold: float = spec(8.0, lo=1.5, hi=11.0,
+                                      doc="wave drag frozen above this Mach (Mach independence; Eq. 2.48 crosses "
+                                          "zero near M 12)")
+    # (tsto_mdo.aero.drag_buildup) Raymer (Aircraft Design, "leakage and protuberance drag")
     # gives 2-5 % of the parasite drag for jet transports and bombers; the upper end is taken for
     # a vehicle with thermal-protection joints, access panels and RCS ports. One value for every
     # vehicle (the validation suite uses it unchanged)
-    excrescence_drag_fraction: float = spec(0.05, lo=0.0, hi=1.0)
+    excrescence_drag_fraction: float = spec(0.05, lo=0.0, hi=1.0,
+                                            doc="excrescence, leakage and protuberance drag / the friction and form "
+                                                "drag")
 
     def __post_init__(self):
         # the other back end's keys would be validated and then ignored: refuse them
@@ -535,15 +573,16 @@ class UncertainParameter:
     its distribution. uniform: lower, upper; triangular: lower, mode, upper; normal: mean, std;
     lognormal: median and log_std (the standard deviation of ln x). A normal or lognormal is
     truncated at lower / upper when given, else at the key's own allowed range."""
-    name: str = spec()
-    distribution: Literal["uniform", "triangular", "normal", "lognormal"] = spec()
-    lower: float | Literal["none"] = spec("none")
-    upper: float | Literal["none"] = spec("none")
-    mode: float | Literal["none"] = spec("none")
-    mean: float | Literal["none"] = spec("none")
-    std: float | Literal["none"] = spec("none", lo=0.0, hi=10.0, lo_open=True)
-    median: float | Literal["none"] = spec("none", lo=0.0, hi=10.0, lo_open=True)
-    log_std: float | Literal["none"] = spec("none", lo=0.0, hi=5.0, lo_open=True)
+    name: str = spec(doc='the uncertain case key (one of UQ_KEYS), e.g. "uncertainty.cd0_subsonic"')
+    distribution: Literal["uniform", "triangular", "normal", "lognormal"] = spec(doc="its probability distribution")
+    lower: float | Literal["none"] = spec("none", doc="lower end (uniform, triangular) or truncation")
+    upper: float | Literal["none"] = spec("none", doc="upper end (uniform, triangular) or truncation")
+    mode: float | Literal["none"] = spec("none", doc="triangular: most likely value")
+    mean: float | Literal["none"] = spec("none", doc="normal: mean")
+    std: float | Literal["none"] = spec("none", lo=0.0, hi=10.0, lo_open=True, doc="normal: standard deviation")
+    median: float | Literal["none"] = spec("none", lo=0.0, hi=10.0, lo_open=True, doc="lognormal: median")
+    log_std: float | Literal["none"] = spec("none", lo=0.0, hi=5.0, lo_open=True,
+                                            doc="lognormal: standard deviation of ln x")
 
 
 @section
@@ -553,84 +592,85 @@ class Uncertainty:
     below / above M 1, the hypersonic lift (the lift where the Newtonian model enters, M 3
     to 5) and the base drag (aero/tables.py), the air density the first stage flies in
     (trajectory/first_stage.py). ``parameters``: their distributions for `tsto uq`."""
-    first_stage_dry_mass: float = spec(1.0, lo=0.5, hi=2.0)
-    upper_stage_dry_mass: float = spec(1.0, lo=0.5, hi=2.0)
-    cd0_subsonic: float = spec(1.0, lo=0.1, hi=5.0)
-    cdi_subsonic: float = spec(1.0, lo=0.1, hi=5.0)
-    cd0_supersonic: float = spec(1.0, lo=0.1, hi=5.0)
-    cdi_supersonic: float = spec(1.0, lo=0.1, hi=5.0)
-    hypersonic_lift: float = spec(1.0, lo=0.1, hi=5.0)
-    base_drag: float = spec(1.0, lo=0.0, hi=5.0)
-    atmospheric_density: float = spec(1.0, lo=0.5, hi=2.0)
+    first_stage_dry_mass: float = spec(1.0, lo=0.5, hi=2.0, doc="first-stage dry-mass factor, section 4.4.1")
+    upper_stage_dry_mass: float = spec(1.0, lo=0.5, hi=2.0, doc="upper-stage dry-mass factor, section 4.4.1")
+    cd0_subsonic: float = spec(1.0, lo=0.1, hi=5.0, doc="zero-lift drag factor below M 1")
+    cdi_subsonic: float = spec(1.0, lo=0.1, hi=5.0, doc="lift-dependent drag factor below M 1")
+    cd0_supersonic: float = spec(1.0, lo=0.1, hi=5.0, doc="zero-lift drag factor above M 1")
+    cdi_supersonic: float = spec(1.0, lo=0.1, hi=5.0, doc="lift-dependent drag factor above M 1")
+    hypersonic_lift: float = spec(1.0, lo=0.1, hi=5.0,
+                                  doc="lift where the Newtonian model enters (weight 0 below M 3, 1 from M 5)")
+    base_drag: float = spec(1.0, lo=0.0, hi=5.0, doc="every base drag (and the plume relief with it)")
+    atmospheric_density: float = spec(1.0, lo=0.5, hi=2.0, doc="the air density the first stage flies in")
     parameters: tuple[UncertainParameter, ...] = spec(())
-    # `tsto uq` (tsto_mdo.uq): "monte_carlo" = `samples` independent draws (probabilities);
-    # "sobol" = Saltelli's sample of `samples` base points, samples x (2 D + 2) runs for D
-    # parameters (first-order and total Sobol indices, and the probabilities)
-    method: Literal["monte_carlo", "sobol"] = spec("monte_carlo")
-    samples: int = spec(64, lo=2, hi=1000000)
-    seed: int = spec(0, lo=0, hi=2**31 - 1)
-    # two-sided level of the confidence intervals (Wilson for probabilities, bootstrap for indices)
-    confidence_level: float = spec(0.95, lo=0.5, hi=0.999)
+    method: Literal["monte_carlo", "sobol"] = spec("monte_carlo",
+                                                   doc='`tsto uq`: "monte_carlo" (independent draws) or "sobol" (a '
+                                                       'Saltelli sample, samples x (2 D + 2) runs: Sobol indices and '
+                                                       'probabilities)')
+    samples: int = spec(64, lo=2, hi=1000000, doc="Monte Carlo draws, or Saltelli base points")
+    seed: int = spec(0, lo=0, hi=2**31 - 1, doc="random seed of the sample")
+    confidence_level: float = spec(0.95, lo=0.5, hi=0.999,
+                                   doc="two-sided level of the intervals (Wilson for probabilities, bootstrap for "
+                                       "indices)")
 
 
 @section
 class MassLoop:
     """Nonlinear solver of the mass loop (take-off mass <-> dry mass, tsto_mdo.groups.vehicle)."""
-    type: Literal["nlbgs", "newton"] = spec("nlbgs")
-    max_iterations: int = spec(50, lo=1, hi=1000)
-    rtol: float = spec(1e-10, lo=1e-16, hi=1e-2)
+    type: Literal["nlbgs", "newton"] = spec("nlbgs", doc="nonlinear solver of the mass loop")
+    max_iterations: int = spec(50, lo=1, hi=1000, doc="its iteration limit")
+    rtol: float = spec(1e-10, lo=1e-16, hi=1e-2, doc="relative to the take-off mass")
 
 
 @section
 class MissionLoop:
     """Nonlinear solver of the mission, present when size_to_orbit (Newton) or
     couple_dive_pressure (NonlinearBlockGS) closes a loop round the disciplines."""
-    max_iterations: int = spec(30, lo=1, hi=500)
-    # relative to the first residual; Newton also stops at an absolute 1e-3 kg of the balance,
-    # so rtol decides only above about 1e-3 kg / that residual (3e-4 on the baseline): a loose
-    # rtol (up to 0.1) is the quick-study setting
-    rtol: float = spec(1e-6, lo=1e-12, hi=0.1)
+    max_iterations: int = spec(30, lo=1, hi=500, doc="its iteration limit")
+    # with Newton's absolute stop, rtol decides only above about 1e-3 kg / the first residual
+    # (3e-4 on the baseline): a loose rtol (up to 0.1) is the quick-study setting
+    rtol: float = spec(1e-6, lo=1e-12, hi=0.1,
+                       doc="relative to the first residual (Newton also stops at 1e-3 kg of its balance)")
 
 
 @section
 class Limits:
     """Optional mission constraints (0 = off): enter the optimizer and the pass/fail table."""
-    max_heat_flux_kW_m2: float = spec(0.0, lo=0.0, hi=1.0e4)
-    max_dynamic_pressure_kPa: float = spec(0.0, lo=0.0, hi=1.0e3)
-    max_load_factor: float = spec(0.0, lo=0.0, hi=50.0)
-    runway_length_m: float = spec(0.0, lo=0.0, hi=2.0e4)
+    max_heat_flux_kW_m2: float = spec(0.0, lo=0.0, hi=1.0e4, doc="cap on return.peak_heat_flux_kW_m2 (0 = off)")
+    max_dynamic_pressure_kPa: float = spec(0.0, lo=0.0, hi=1.0e3,
+                                           doc="cap on return.max_dynamic_pressure_kPa (0 = off)")
+    max_load_factor: float = spec(0.0, lo=0.0, hi=50.0, doc="cap on return.max_load_factor (0 = off)")
+    runway_length_m: float = spec(0.0, lo=0.0, hi=2.0e4, doc="cap on return.landing_ground_run_m (0 = off)")
 
 
 @section
 class Solver:
     """How the mission model is closed and solved (the one solver section)."""
-    # BalanceComp drives the upper-stage propellant so the orbit is reached with 0 kg left
-    size_to_orbit: bool = spec(False)
-    # couple the structural dive pressure q_L (Eq. 2.30) to the trajectory's max q
-    couple_dive_pressure: bool = spec(False)
-    record: bool = spec(True)  # SQLite recording of `tsto run`'s model evaluations
+    size_to_orbit: bool = spec(False,
+                               doc="BalanceComp drives the upper-stage propellant so the orbit is reached with 0 kg "
+                                   "left")
+    couple_dive_pressure: bool = spec(False,
+                                      doc="couple the structural dive pressure q_L (Eq. 2.30) to the trajectory's "
+                                          "max q")
+    record: bool = spec(True, doc="SQLite recording of `tsto run`'s model evaluations")
     mass_loop: MassLoop = spec(MassLoop)
     mission_loop: MissionLoop = spec(MissionLoop)
 
 
 @section
 class DesignVariable:
-    # a case key that is a model input (tsto_mdo.names), e.g. "trajectory.staging_flight_path_angle_deg",
-    # "upper_stage.propellant_mass_kg", "upper_stage.steering[0].aoa_deg",
-    # "first_stage.wing.panels[0].span_m"
-    name: str = spec()
-    lower: float = spec()
-    upper: float = spec()
+    name: str = spec(doc='a case key that is a model input, e.g. "first_stage.wing.panels[0].span_m"')
+    lower: float = spec(doc="lower bound")
+    upper: float = spec(doc="upper bound")
     ref: float = spec(0.0, doc="scaling reference (0 = upper - lower)")
 
 
 @section
 class Constraint:
-    # a summary key that is a model output (tsto_mdo.names), e.g. "return.downrange_at_landing_km"
-    name: str = spec()
-    lower: float | Literal["none"] = spec("none")
-    upper: float | Literal["none"] = spec("none")
-    ref: float = spec(1.0, lo=0.0, lo_open=True)
+    name: str = spec(doc='a summary key that is a model output, e.g. "return.downrange_at_landing_km"')
+    lower: float | Literal["none"] = spec("none", doc='lower bound ("none" = none)')
+    upper: float | Literal["none"] = spec("none", doc='upper bound ("none" = none)')
+    ref: float = spec(1.0, lo=0.0, lo_open=True, doc="scaling reference")
 
 
 @section
@@ -640,23 +680,23 @@ class Optimize:
     "pyoptsparse" ("SLSQP" | "IPOPT" | "CONMIN" | "PSQP" | "SNOPT" ...). Whether the optimizer is
     installed, and the names in `options`, are checked when `tsto optimize` starts
     (tsto_mdo.drivers.optimizers), not when the case loads, so that a case can be run anywhere."""
-    library: Literal["scipy", "ipopt", "pyoptsparse"] = spec("scipy")
-    algorithm: str = spec("")  # "" = the library's default (SLSQP; IPOPT for library = "ipopt")
-    # options passed through to the optimizer under its own names (e.g. IPOPT's
-    # "mu_strategy", SLSQP's "ftol"); each is checked against what that optimizer accepts
-    options: dict[str, bool | int | float | str] = spec({})
-    max_iterations: int = spec(40, lo=1, hi=1000)
-    # optimality tolerance, and the constraint tolerance (scaled by each constraint's ref):
-    # the constraints given to the optimizer are tightened by it, so that a converged optimum
-    # passes the summary's strict checks
-    tolerance: float = spec(1e-4, lo=1e-10, hi=1e-1)
-    # relative finite-difference step and form of the one differenced block of the totals,
-    # aero + first-stage flight (event-driven: too small a step sees integrator noise, too
-    # big one smears); every other partial is exact
-    fd_step: float = spec(1e-3, lo=1e-7, hi=1e-1)
-    fd_form: Literal["forward", "central"] = spec("forward")
-    objective: str = spec("upper_stage.propellant_mass_fraction")
-    objective_ref: float = spec(1.0, lo=0.0, lo_open=True)
+    library: Literal["scipy", "ipopt", "pyoptsparse"] = spec("scipy", doc="the optimizer's library")
+    algorithm: str = spec("", doc='"" = the default of the library (SLSQP; IPOPT for library = "ipopt")')
+    options: dict[str, bool | int | float | str] = spec({},
+                                                        doc="passed to the optimizer under its own names (e.g. "
+                                                            "mu_strategy of IPOPT)")
+    max_iterations: int = spec(40, lo=1, hi=1000, doc="optimizer iteration limit")
+    # the constraint tolerance is scaled by each constraint's ref; the constraints are tightened
+    # by it so that a converged optimum passes the summary's strict checks
+    tolerance: float = spec(1e-4, lo=1e-10, hi=1e-1,
+                            doc="optimality and constraint tolerance (constraints tightened by it)")
+    # the one differenced block of the totals (event-driven: too small a step sees integrator
+    # noise, too big one smears); every other partial is exact
+    fd_step: float = spec(1e-3, lo=1e-7, hi=1e-1,
+                          doc="relative finite-difference step of the aero + first-stage flight block")
+    fd_form: Literal["forward", "central"] = spec("forward", doc="form of those differences")
+    objective: str = spec("upper_stage.propellant_mass_fraction", doc="summary key minimised")
+    objective_ref: float = spec(1.0, lo=0.0, lo_open=True, doc="its scaling reference")
     design_variables: tuple[DesignVariable, ...] = spec(())
     constraints: tuple[Constraint, ...] = spec(())
 
@@ -664,42 +704,39 @@ class Optimize:
 @section
 class DoeFactor:
     """One factor of a DOE sweep (tsto_mdo.drivers.doe; names listed in its docstring)."""
-    # a scalar case key ("trajectory.staging_flight_path_angle_deg",
-    # "first_stage.wing.panels[0].span_m", "uncertainty.cd0_subsonic", ...), a derived
-    # planform factor ("wing.aspect_ratio_factor", "wing.area_factor"), or a categorical
-    # factor: "mission.launch_site" (names of [[doe.sites]] or case files) or "case_file"
-    name: str = spec()
-    label: str = spec("")  # CSV column / axis label (default: the name)
-    # full factorial: this many levels from lower to upper (0 = the explicit `values`)
-    levels: int = spec(0, lo=0, hi=1000)
-    lower: float = spec(0.0, lo=-1.0e9, hi=1.0e9)  # full factorial / Latin hypercube range
-    upper: float = spec(0.0, lo=-1.0e9, hi=1.0e9)
-    values: tuple[float | str, ...] = spec(())  # explicit levels: numbers, or names / paths
+    name: str = spec(doc='a scalar case key, a derived planform factor ("wing.area_factor"), "mission.launch_site" '
+                         'or "case_file"')
+    label: str = spec("", doc="CSV column / axis label (default: the name)")
+    levels: int = spec(0, lo=0, hi=1000,
+                       doc="full factorial: this many levels from lower to upper (0 = the explicit `values`)")
+    lower: float = spec(0.0, lo=-1.0e9, hi=1.0e9, doc="lower end of the full factorial / Latin hypercube range")
+    upper: float = spec(0.0, lo=-1.0e9, hi=1.0e9, doc="upper end of that range")
+    values: tuple[float | str, ...] = spec((), doc="explicit levels: numbers, or names / paths")
 
 
 @section
 class DoeCase:
     """One case of generator = "list": a value per factor, in the order of doe.factors."""
-    label: str = spec("")  # row label in the CSV and the reports
-    values: tuple[float | str, ...] = spec(min_items=1)
+    label: str = spec("", doc="row label in the CSV and the reports")
+    values: tuple[float | str, ...] = spec(min_items=1, doc="a value per factor, in the order of doe.factors")
 
 
 @section
 class Doe:
     """Design of experiments (`tsto doe`, tsto_mdo.drivers.doe)."""
-    generator: Literal["full_factorial", "latin_hypercube", "list"] = spec("full_factorial")
+    generator: Literal["full_factorial", "latin_hypercube", "list"] = spec(
+        "full_factorial", doc="how the points are made: full factorial, Latin hypercube or the explicit `cases`")
     factors: tuple[DoeFactor, ...] = spec(())
-    samples: int = spec(10, lo=1, hi=1000000)  # Latin hypercube sample count
-    seed: int = spec(0, lo=0, hi=2**31 - 1)  # Latin hypercube random seed (reproducible plans)
+    samples: int = spec(10, lo=1, hi=1000000, doc="Latin hypercube sample count")
+    seed: int = spec(0, lo=0, hi=2**31 - 1, doc="Latin hypercube random seed (reproducible plans)")
     cases: tuple[DoeCase, ...] = spec(())  # generator = "list": the explicit cases
     # spaceports the categorical "mission.launch_site" factor refers to by name
     sites: tuple[LaunchSite, ...] = spec(())
-    # summary keys of model outputs (tsto_mdo.names) for the CSV and plots (empty = a default set)
-    outputs: tuple[str, ...] = spec(())
-    # "evaluate": each point is run once; "close": each point is closed by an optimisation
-    # (`tsto close`'s problem, or the case's own [optimize] block), tsto_mdo.drivers.doe_close;
-    # "close_guided": closed with the self-steering upper stage (`tsto close --guidance optimal`)
-    each_case: Literal["evaluate", "close", "close_guided"] = spec("evaluate")
+    outputs: tuple[str, ...] = spec((), doc="summary keys for the CSV and plots (empty = a default set)")
+    each_case: Literal["evaluate", "close", "close_guided"] = spec(
+        "evaluate",
+        doc='"evaluate" (one run per point), "close" (closed by an optimisation) or "close_guided" (closed with the '
+            'self-steering upper stage)')
 
 
 @section
