@@ -112,6 +112,29 @@ def test_case_file_page_lists_every_key():
     assert not missing, "keys of tsto_mdo/case.py not in docs/case_file.md: " + ", ".join(missing)
 
 
+def _meanings(text: str) -> dict[str, str]:
+    """docs/case_file.md: key path (items without [i]) -> its row's "meaning" cell."""
+    out, current = {}, None
+    for line in text.splitlines():
+        m = re.match(r"#### `\[\[?([\w.]+)\]\]?`", line)
+        if m:
+            current = m.group(1)
+        elif current is not None and line.startswith("| `"):
+            cells = re.split(r"(?<!\\)\|", line)  # "", key, type, default, allowed, meaning, ""
+            out[f"{current}.{cells[1].strip().strip('`')}"] = cells[-2].strip().replace("\\|", "|")
+    return out
+
+
+def test_case_file_meanings_are_the_registry_descriptions():
+    from tsto_mdo.registry import CASE
+    meanings = _meanings((ROOT / "docs" / "case_file.md").read_text())
+    assert len(meanings) == len(CASE)
+    differ = [f"{q.key}: page {meanings.get(q.key.replace('[i]', ''))!r}, registry {q.description!r}"
+              for q in CASE if meanings.get(q.key.replace("[i]", "")) != q.description]
+    assert not differ, "docs/case_file.md meaning cells differ from tsto_mdo/case.py's spec(doc=...):\n" + \
+        "\n".join(differ)
+
+
 def _sections(text: str) -> dict[str, str]:
     """docs/summary_json.md: top-level key -> the text of its section."""
     parts = re.split(r"^## `(\w+)`.*$", text, flags=re.M)

@@ -60,6 +60,13 @@ def test_every_case_key_is_an_entry_with_the_dataclass_default():
     assert checked > 150
 
 
+def test_every_case_key_has_a_description():
+    # read from the field's spec(doc=...) in tsto_mdo/case.py; docs/case_file.md shows it
+    empty = [q.key for q in registry.CASE if not q.description.strip()]
+    assert not empty, "case keys without spec(doc=...) in tsto_mdo/case.py: " + ", ".join(empty)
+    assert registry.lookup("trajectory.reentry.heat_flux_n1").description == "Eq. 3.7 density exponent"
+
+
 def test_variables_follow_the_naming_rule_with_the_entry_units():
     assert names.variable("first_stage.wing.panels[1].span_m") == "first_stage:wing:panels:span"
     assert names.variable("first_stage.delta_v_m_s.gravity_loss") == "first_stage:delta_v:gravity_loss"

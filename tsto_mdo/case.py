@@ -58,8 +58,8 @@ CASE_NAME_ALLOWED = ("1 to 100 letters, digits, '_', '-', '+' or '.', starting w
 
 @section
 class CaseInfo:
-    name: str = spec(doc="the case's name, and its output folder out/<name>/")
-    description: str = spec("", doc="free text shown in the reports")
+    name: str = spec(doc="the case's name, and its output folder `out/<name>/`")
+    description: str = spec("", doc="free text about the case (shown in the validation report)")
 
     def __post_init__(self):
         if not CASE_NAME.fullmatch(self.name):
@@ -68,9 +68,9 @@ class CaseInfo:
 
 @section
 class LaunchSite:
-    name: str = spec("unnamed site", doc="the site's name in the reports and DOE sweeps")
+    name: str = spec("unnamed site", doc="the site's name, by which a DOE factor names it")
     latitude_deg: float = spec(44.0, lo=-90.0, hi=90.0,
-                               doc="geodetic latitude of the runway (launch azimuth, Eq. 3.22; Earth rotation)")
+                               doc="latitude of the runway (launch azimuth, Eq. 3.22; Earth rotation)")
     elevation_m: float = spec(0.0, lo=-500.0, hi=5000.0, doc="runway elevation above sea level")
 
 
@@ -248,7 +248,7 @@ class Surface:
 @section
 class FairingSpec:
     """A pod, fairing, canopy or body flap housing on the fuselage (physics.shapes.Fairing)."""
-    name: str = spec("fairing", doc="the fairing's name in the reports")
+    name: str = spec("fairing", doc="the fairing's name in its drag rows and placement errors")
     count: int = spec(1, lo=1, hi=8, doc="identical fairings of this shape")
     length_m: float = spec(lo=0.0, hi=100.0, lo_open=True, doc="length, each")
     wetted_area_m2: float = spec(lo=0.0, hi=5000.0, lo_open=True, doc="each")
