@@ -216,3 +216,21 @@ def test_the_optimisation_report_reads_the_case_objective():
     assert _summary_value(summary, "first_stage.total_mass_kg") == 43210.0
     assert _summary_value(summary, registry.PROPELLANT_MASS_FRACTION) == 0.9
     assert math.isnan(_summary_value(summary, registry.DOWNRANGE_AT_LANDING))  # not computed
+
+
+def test_the_first_stage_flight_outputs_are_the_registry_keys_with_their_refs():
+    # components/first_stage_trajectory.py declares its outputs from the registry's entries
+    from tsto_mdo.components.first_stage_trajectory import FirstStageTrajectoryComp
+    config = load_case(ROOT / "cases" / "baseline.toml")
+    prob = om.Problem()
+    prob.model.add_subsystem("flight", FirstStageTrajectoryComp(**FirstStageTrajectoryComp.case_options(config)),
+                             promotes=["*"])
+    prob.setup()
+    meta = {m["prom_name"]: m for m in prob.model.flight.get_io_metadata(("output",), ["units", "ref"]).values()}
+    keys = registry.summary_keys("first_stage_trajectory")
+    assert set(meta) == {names.variable(k) for k in keys}
+    for key in keys:
+        q, m = registry.lookup(key), meta[names.variable(key)]
+        assert q.ref is not None, key
+        assert m["ref"] == pytest.approx(om.convert_units(q.ref, q.units, m["units"]), rel=1e-12), key
+    assert meta["staging:flight_path_angle"]["ref"] == pytest.approx(1.0)  # 1 rad, the flight's units

@@ -19,6 +19,7 @@ input, or a variable renamed to say what it is).
 from __future__ import annotations
 
 import dataclasses
+import math
 import re
 import typing
 from dataclasses import dataclass
@@ -60,6 +61,7 @@ class Quantity:
     discipline: str = ""  # summary key: the mission discipline that computes it
     flag: bool = False  # summary key: a 0/1 output reported as a boolean
     label: str = ""  # summary key: its short name in the printed report
+    ref: float | None = None  # summary key: its output's scaling reference, in the key's units
 
     @property
     def report_label(self) -> str:
@@ -297,6 +299,21 @@ _UPPER_STAGE_FLIGHT = _summary("upper_stage_trajectory", [
     ("upper_stage.min_altitude_km", "km", False, "lowest altitude of the coast to apogee"),
     ("upper_stage.cutoff_flight_path_angle_deg", "deg", False, "flight-path angle at the end of burn 1"),
 ])
+# scaling references of the first-stage flight's outputs (components/first_stage_trajectory.py),
+# in the key's units: about the size of each quantity
+_FLIGHT_REFS = {
+    "staging.time_s": 1.0, "staging.altitude_km": 100.0, "staging.velocity_m_s": 1000.0,
+    "staging.flight_path_angle_deg": math.degrees(1.0), "staging.downrange_km": 10.0,  # 1 rad
+    "return.reentry_downrange_km": 100.0, "return.peak_heat_flux_kW_m2": 100.0,
+    "return.altitude_after_reentry_km": 10.0, "return.max_dynamic_pressure_kPa": 10.0, "return.max_load_factor": 1.0,
+    "return.min_reentry_altitude_km": 10.0, "return.reentry_floor_margin_km": 10.0,
+    "return.glide_start_downrange_km": 100.0, "return.effective_gliding_range_km": 100.0,
+    "return.downrange_at_landing_km": 100.0, "return.returns_to_runway": 1.0, "return.landing_ground_run_m": 100.0,
+    "return.takeoff_ground_run_m": 100.0,
+    **{f"first_stage.delta_v_m_s.{k}": 1000.0 for k in ("flight_velocity", "gravity_loss", "aerodynamic_loss",
+                                                          "pressure_loss", "steering_loss", "total", "other_loss")},
+}
+_FIRST_STAGE_FLIGHT = tuple(dataclasses.replace(q, ref=_FLIGHT_REFS.get(q.key)) for q in _FIRST_STAGE_FLIGHT)
 # guidance "optimal" only: the two parameters of the linear-tangent law
 STEERING_LAW = _summary("upper_stage_trajectory", [
     ("upper_stage.steering_law.pitch_at_staging_deg", "deg", False, "pitch at staging"),

@@ -39,24 +39,24 @@ from .case_io import add_case_input, schema_options
 
 FD_STEP = 1e-4  # relative forward-difference step (see module docstring)
 
-# outputs: summary keys (docs/summary_json.md) of the ``return`` object -> ref; names and units
-# follow from the key (tsto_mdo.names)
-_RETURN = {
-    "reentry_downrange_km": 100.0, "peak_heat_flux_kW_m2": 100.0, "altitude_after_reentry_km": 10.0,
-    "max_dynamic_pressure_kPa": 10.0, "max_load_factor": 1.0, "min_reentry_altitude_km": 10.0,
-    "reentry_floor_margin_km": 10.0, "glide_start_downrange_km": 100.0,
-    "effective_gliding_range_km": 100.0, "downrange_at_landing_km": 100.0, "returns_to_runway": 1.0,
-    "landing_ground_run_m": 100.0, "takeoff_ground_run_m": 100.0,
-}
-# the ascent's delta-V budget (Eq. 3.15-3.19): the summary's first_stage.delta_v_m_s keys
-_BUDGET = tuple(k.rsplit(".", 1)[1] for k in registry.summary_keys("first_stage_trajectory")
-                if k.startswith("first_stage.delta_v_m_s."))
+_OUTPUTS = tuple(registry.lookup(k) for k in registry.summary_keys("first_stage_trajectory"))
+# outputs: summary keys (docs/summary_json.md) of the ``return`` object -> ref (the registry's);
+# names and units follow from the key (tsto_mdo.names)
+_RETURN = {q.key.split(".", 1)[1]: q.ref for q in _OUTPUTS if q.key.startswith("return.")}
+# the ascent's delta-V budget (Eq. 3.15-3.19): the summary's first_stage.delta_v_m_s keys -> ref
+_BUDGET = {q.key.rsplit(".", 1)[1]: q.ref for q in _OUTPUTS if q.key.startswith("first_stage.delta_v_m_s.")}
 # the staging state: summary key of ``staging`` -> (attribute of the result, its SI units,
-# starting value, ref); the summary reads it in the key's units
-_STAGING = {"time_s": ("time", "s", 160.0, 1.0), "altitude_km": ("altitude", "m", 1e5, 1e5),
-            "velocity_m_s": ("velocity", "m/s", 1800.0, 1e3),
-            "flight_path_angle_deg": ("flight_path_angle", "rad", 1.3, 1.0),
-            "downrange_km": ("downrange", "m", 3e4, 1e4)}
+# starting value, ref in those units: the registry's); the summary reads it in the key's units
+_SI = {"s": "s", "km": "m", "m/s": "m/s", "deg": "rad"}  # the flight's units of the key's
+_STAGING_START = {"time": 160.0, "altitude": 1e5, "velocity": 1800.0, "flight_path_angle": 1.3, "downrange": 3e4}
+
+
+def _staging_output(q: registry.Quantity) -> tuple[str, str, float, float]:
+    attr, si = q.variable.split(":")[-1], _SI[q.units]
+    return attr, si, _STAGING_START[attr], om.convert_units(q.ref, q.units, si)
+
+
+_STAGING = {q.key.split(".", 1)[1]: _staging_output(q) for q in _OUTPUTS if q.key.startswith("staging.")}
 
 # the [trajectory] keys (paths under it) that are inputs: the ones a designer sweeps or optimises
 SWEPT = ("staging_flight_path_angle_deg", "boostback.reserve_fraction", "ascent.pullup_delay_s",
@@ -142,8 +142,8 @@ class FirstStageTrajectoryComp(om.ExplicitComponent):
         add_case_input(self, "uncertainty.atmospheric_density", 1.0)
         for key, (_attr, units, val, ref) in _STAGING.items():
             self.add_output(names.variable("staging." + key), val, units=units, ref=ref)
-        for name in _BUDGET:
-            self.add_output(f"first_stage:delta_v:{name}", 100.0, units="m/s", ref=1e3)
+        for name, ref in _BUDGET.items():
+            self.add_output(f"first_stage:delta_v:{name}", 100.0, units="m/s", ref=ref)
         for key, ref in _RETURN.items():
             self.add_output(names.variable("return." + key), 0.0, units=names.units("return." + key), ref=ref)
         self.declare_partials("*", "*", method="fd", step=FD_STEP, step_calc="rel_avg", form="forward")
