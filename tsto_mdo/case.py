@@ -533,13 +533,13 @@ class Aero:
     wave_drag_mach_hold: float = spec(8.0, lo=1.5, hi=11.0,
                                       doc="wave drag frozen above this Mach (Mach independence; Eq. 2.48 crosses "
                                           "zero near M 12)")
-    # (tsto_mdo.aero.drag_buildup) Raymer (Aircraft Design, "leakage and protuberance drag")
+    # the default (tsto_mdo.aero.drag_buildup): Raymer (Aircraft Design, "leakage and protuberance drag")
     # gives 2-5 % of the parasite drag for jet transports and bombers; the upper end is taken for
     # a vehicle with thermal-protection joints, access panels and RCS ports. One value for every
     # vehicle (the validation suite uses it unchanged)
     excrescence_drag_fraction: float = spec(0.05, lo=0.0, hi=1.0,
-                                            doc="excrescence, leakage and protuberance drag / the friction and form "
-                                                "drag")
+                                            doc="excrescence, leakage and protuberance drag as a fraction of the "
+                                                "friction and form drag")
 
     def __post_init__(self):
         # the other back end's keys would be validated and then ignored: refuse them
