@@ -52,7 +52,7 @@ class Quantity:
     """One case key or summary key."""
     key: str  # key path, list items as [i]
     units: str | None  # OpenMDAO units; None: dimensionless, or not a number
-    description: str = ""
+    description: str = ""  # case keys: the field's spec(doc=...) (tsto_mdo.case); docs/case_file.md shows it
     reference: str = ""  # thesis equation / table / section
     default: Any = None  # case keys: the case dataclass's default (REQUIRED if none)
     kind: str = "case"  # "case" (a case key, maybe also reported) or "summary" (reported only)
