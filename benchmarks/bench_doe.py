@@ -2,7 +2,8 @@
 default, `--levels 8` for 64): serial vs `--procs 2` (MPI), in cases per second, and the
 speed-up (the 2-rank efficiency). `--closed`: the same sweep with every point closed
 (``each_case = "close_guided"``, the self-steering upper stage), in closed points per minute. Each case builds its own aero table (the planform changes), so this is the cost
-of a real planform sweep. MPI start-up (mpirun, imports and set-up on every rank, ~2-3 s)
+of a real planform sweep (the disk polar cache is off for both runs, so neither reuses the
+other's lattices). MPI start-up (mpirun, imports and set-up on every rank, ~2-3 s)
 is included, so small sweeps do not gain.
 
     python benchmarks/bench_doe.py [--procs N] [--levels L] [--closed]
@@ -40,10 +41,14 @@ upper = 52
 def serial_against_parallel(case: Path, tmp: Path, procs: int, describe) -> dict:
     """Run the sweep ``case`` serial and on ``procs`` MPI processes; ``describe(result, wall)``
     gives (rate, the line to print). Prints the speed-up; returns procs -> rate."""
+    from tsto_mdo.aero import polar_cache
     rates = {}
     for n in (1, procs):
         t0 = time.perf_counter()
-        res = run_doe(case, tmp / f"p{n}", procs=n, fresh=True, progress=False, plots=False)
+        # the disk polar cache off (here and on the ranks): with it, the first run's lattices
+        # were the second's, and 2 ranks measured up to 3x the serial rate
+        with polar_cache.switched_off():
+            res = run_doe(case, tmp / f"p{n}", procs=n, fresh=True, progress=False, plots=False)
         rates[n], line = describe(res, time.perf_counter() - t0)
         print(f"procs={n}: {line}")
     print(f"speed-up with {procs} processes: {rates[procs] / rates[1]:.2f}x")

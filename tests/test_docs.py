@@ -5,6 +5,7 @@ contract pages list every case key and every summary key the code has."""
 from __future__ import annotations
 
 import ast
+import dataclasses
 import io
 import re
 import sys
@@ -159,3 +160,53 @@ def test_summary_page_lists_every_key(source):
     top = text.split("## `first_stage`")[0]
     for section in CONTRACT_2:
         assert f"| `{section}` | C |" in top, section
+
+
+def _cells(text: str) -> dict[str, tuple[str, str]]:
+    """docs/case_file.md: key path (items without [i]) -> its row's (default, allowed) cells."""
+    out, current = {}, None
+    for line in text.splitlines():
+        m = re.match(r"#### `\[\[?([\w.]+)\]\]?`", line)
+        if m:
+            current = m.group(1)
+        elif current is not None and line.startswith("| `"):
+            cells = [c.strip() for c in re.split(r"(?<!\\)\|", line)]
+            out[f"{current}.{cells[1].strip('`')}"] = (cells[3], cells[4])
+    return out
+
+
+def _interval(meta: dict) -> str:
+    lo, hi = meta.get("lo"), meta.get("hi")
+    return f"{'(' if meta.get('lo_open') else '['}{lo}, {hi}]"
+
+
+def test_case_file_numbers_are_the_schema_defaults_and_ranges():
+    """The page's default and allowed cells of every number key are the schema's (a page
+    written by hand once said trajectory.rtol = 1e-7 after the default became 1e-9)."""
+    import typing
+    from tsto_mdo.case import CaseConfig
+    from tsto_mdo.names import schema_keys
+    cells = _cells((ROOT / "docs" / "case_file.md").read_text())
+    differ = []
+    for key in schema_keys(CaseConfig):
+        path = key.replace("[i]", "")
+        cls, leaf = _section(CaseConfig, path), path.rpartition(".")[2]
+        f = next(f for f in dataclasses.fields(cls) if f.name == leaf)
+        if typing.get_type_hints(cls)[leaf] not in (int, float):
+            continue
+        page_default, page_allowed = cells[path]
+        if f.default is not dataclasses.MISSING and float(page_default) != f.default:
+            differ.append(f"{path}: default {page_default} on the page, {f.default} in the schema")
+        if f.metadata.get("lo") is not None and f.metadata.get("hi") is not None \
+                and page_allowed != _interval(f.metadata):
+            differ.append(f"{path}: allowed {page_allowed} on the page, {_interval(f.metadata)} in the schema")
+    assert not differ, "\n".join(differ)
+
+
+def _section(cls, path: str):
+    """The schema dataclass holding key ``path`` (``trajectory.reentry.max_aoa_deg`` -> Reentry)."""
+    import typing
+    for name in path.split(".")[:-1]:
+        hint = typing.get_type_hints(cls)[name]
+        cls = typing.get_args(hint)[0] if typing.get_origin(hint) is tuple else hint
+    return cls
