@@ -89,46 +89,32 @@ def test_every_cited_docs_file_exists():
             assert (page.parent / link).is_file(), f"{page.name} links to {link}"
 
 
-def _tables(text: str) -> dict[str, set[str]]:
-    """docs/case_file.md: table path ("first_stage.wing.panels") -> the keys of its table."""
-    out, current = {}, None
-    for line in text.splitlines():
-        m = re.match(r"#### `\[\[?([\w.]+)\]\]?`", line)
-        if m:
-            current = out.setdefault(m.group(1), set())
-        elif current is not None and line.startswith("| `"):
-            current.add(line.split("`")[1])
-    return out
-
-
-def test_case_file_page_lists_every_key():
-    from tsto_mdo.case import CaseConfig
-    from tsto_mdo.names import schema_keys
-    tables = _tables((ROOT / "docs" / "case_file.md").read_text())
-    missing = []
-    for key in schema_keys(CaseConfig):
-        table, _, leaf = key.replace("[i]", "").rpartition(".")
-        if leaf not in tables.get(table, ()):
-            missing.append(key)
-    assert not missing, "keys of tsto_mdo/case.py not in docs/case_file.md: " + ", ".join(missing)
-
-
-def _meanings(text: str) -> dict[str, str]:
-    """docs/case_file.md: key path (items without [i]) -> its row's "meaning" cell."""
+def _rows(text: str) -> dict[str, list[str]]:
+    """docs/case_file.md: key path (items without [i]) -> its row's cells (key, type,
+    default, allowed, meaning), split at the unescaped ``|``."""
     out, current = {}, None
     for line in text.splitlines():
         m = re.match(r"#### `\[\[?([\w.]+)\]\]?`", line)
         if m:
             current = m.group(1)
         elif current is not None and line.startswith("| `"):
-            cells = re.split(r"(?<!\\)\|", line)  # "", key, type, default, allowed, meaning, ""
-            out[f"{current}.{cells[1].strip().strip('`')}"] = cells[-2].strip().replace("\\|", "|")
+            cells = [c.strip() for c in re.split(r"(?<!\\)\|", line)[1:-1]]
+            out[f"{current}.{cells[0].strip('`')}"] = cells
     return out
+
+
+def test_case_file_page_lists_every_key():
+    from tsto_mdo.case import CaseConfig
+    from tsto_mdo.names import schema_keys
+    rows = _rows((ROOT / "docs" / "case_file.md").read_text())
+    missing = [key for key in schema_keys(CaseConfig) if key.replace("[i]", "") not in rows]
+    assert not missing, "keys of tsto_mdo/case.py not in docs/case_file.md: " + ", ".join(missing)
 
 
 def test_case_file_meanings_are_the_registry_descriptions():
     from tsto_mdo.registry import CASE
-    meanings = _meanings((ROOT / "docs" / "case_file.md").read_text())
+    meanings = {key: cells[4].replace("\\|", "|")
+                for key, cells in _rows((ROOT / "docs" / "case_file.md").read_text()).items()}
     assert len(meanings) == len(CASE)
     differ = [f"{q.key}: page {meanings.get(q.key.replace('[i]', ''))!r}, registry {q.description!r}"
               for q in CASE if meanings.get(q.key.replace("[i]", "")) != q.description]
@@ -162,19 +148,6 @@ def test_summary_page_lists_every_key(source):
         assert f"| `{section}` | C |" in top, section
 
 
-def _cells(text: str) -> dict[str, tuple[str, str]]:
-    """docs/case_file.md: key path (items without [i]) -> its row's (default, allowed) cells."""
-    out, current = {}, None
-    for line in text.splitlines():
-        m = re.match(r"#### `\[\[?([\w.]+)\]\]?`", line)
-        if m:
-            current = m.group(1)
-        elif current is not None and line.startswith("| `"):
-            cells = [c.strip() for c in re.split(r"(?<!\\)\|", line)]
-            out[f"{current}.{cells[1].strip('`')}"] = (cells[3], cells[4])
-    return out
-
-
 def _interval(meta: dict) -> str:
     lo, hi = meta.get("lo"), meta.get("hi")
     return f"{'(' if meta.get('lo_open') else '['}{lo}, {hi}]"
@@ -183,18 +156,17 @@ def _interval(meta: dict) -> str:
 def test_case_file_numbers_are_the_schema_defaults_and_ranges():
     """The page's default and allowed cells of every number key are the schema's (a page
     written by hand once said trajectory.rtol = 1e-7 after the default became 1e-9)."""
-    import typing
-    from tsto_mdo.case import CaseConfig
+    from tsto_mdo.case import CaseConfig, type_hints
     from tsto_mdo.names import schema_keys
-    cells = _cells((ROOT / "docs" / "case_file.md").read_text())
+    rows = _rows((ROOT / "docs" / "case_file.md").read_text())
     differ = []
     for key in schema_keys(CaseConfig):
         path = key.replace("[i]", "")
         cls, leaf = _section(CaseConfig, path), path.rpartition(".")[2]
         f = next(f for f in dataclasses.fields(cls) if f.name == leaf)
-        if typing.get_type_hints(cls)[leaf] not in (int, float):
+        if type_hints(cls)[leaf] not in (int, float):
             continue
-        page_default, page_allowed = cells[path]
+        page_default, page_allowed = rows[path][2:4]
         if f.default is not dataclasses.MISSING and float(page_default) != f.default:
             differ.append(f"{path}: default {page_default} on the page, {f.default} in the schema")
         if f.metadata.get("lo") is not None and f.metadata.get("hi") is not None \
@@ -206,7 +178,8 @@ def test_case_file_numbers_are_the_schema_defaults_and_ranges():
 def _section(cls, path: str):
     """The schema dataclass holding key ``path`` (``trajectory.reentry.max_aoa_deg`` -> Reentry)."""
     import typing
+    from tsto_mdo.case import type_hints
     for name in path.split(".")[:-1]:
-        hint = typing.get_type_hints(cls)[name]
+        hint = type_hints(cls)[name]
         cls = typing.get_args(hint)[0] if typing.get_origin(hint) is tuple else hint
     return cls
