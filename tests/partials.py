@@ -154,3 +154,18 @@ def worst_relative_error(checked: dict, floor: float = 0.0) -> float:
             if mag > floor:
                 worst = max(worst, float(np.abs(np.asarray(v["J_fwd"]) - ref).max()) / mag)
     return worst
+
+
+def central_difference(prob: om.Problem, wrt: str, of, h: float) -> np.ndarray:
+    """Central difference of the outputs ``of`` (their first entries) w.r.t. input ``wrt`` of
+    a set-up, run ``prob`` at the absolute step ``h``; ``wrt`` is set back and the model run
+    there again, so the problem is left at its point."""
+    x0 = prob.get_val(wrt).copy()
+    runs = []
+    for sign in (1.0, -1.0):
+        prob.set_val(wrt, x0 + sign * h)
+        prob.run_model()
+        runs.append(np.array([prob.get_val(o)[0] for o in of]))
+    prob.set_val(wrt, x0)
+    prob.run_model()
+    return (runs[0] - runs[1]) / (2.0 * h)

@@ -16,6 +16,7 @@ from tsto_mdo.groups.mission import build_mission_problem
 CASES = Path(__file__).resolve().parents[1] / "cases"
 
 from contract import CONTRACT_2, DV_FIRST as FS_DV, DV_UPPER as US_DV, ORBIT  # noqa: E402
+from partials import central_difference  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -264,18 +265,7 @@ TOTALS_WRT = {"trajectory:staging_flight_path_angle": (0.1, 0.025),
               "first_stage:propellant_mass": (80.0, 20.0), "upper_stage:propellant_mass": (40.0, 10.0)}
 
 
-def _model_difference(prob, wrt, h):
-    x0 = prob.get_val(wrt).copy()
-    vals = []
-    for sign in (1.0, -1.0):
-        prob.set_val(wrt, x0 + sign * h)
-        prob.run_model()
-        vals.append(np.array([prob.get_val(o)[0] for o in TOTALS_OF]))
-    prob.set_val(wrt, x0)
-    return (vals[0] - vals[1]) / (2 * h)
-
-
-@pytest.mark.slow  # ~2 min: a linearisation and 12 runs of the whole mission
+@pytest.mark.slow  # a linearisation and 18 runs of the whole mission (12 differenced, 6 back)
 def test_model_totals_match_central_differences_of_the_whole_model():
     """prob.compute_totals, assembled by OpenMDAO from the partials (the vehicle's analytic
     or complex step, the upper stage's exact sensitivities, the first-stage block's
@@ -293,7 +283,7 @@ def test_model_totals_match_central_differences_of_the_whole_model():
     assert log.linearizations["upper_stage_trajectory"] == 1
     assert log.evaluations["first_stage_trajectory"] > before["first_stage_trajectory"]  # the FD block
     for wrt, (h_wide, h) in TOTALS_WRT.items():
-        wide, fine = _model_difference(prob, wrt, h_wide), _model_difference(prob, wrt, h)
+        wide, fine = central_difference(prob, wrt, TOTALS_OF, h_wide), central_difference(prob, wrt, TOTALS_OF, h)
         for k, of in enumerate(TOTALS_OF):
             exact = tot[of, wrt][0, 0]
             if of == TOTALS_OF[0] and wrt != "upper_stage:propellant_mass":

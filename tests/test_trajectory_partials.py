@@ -21,7 +21,7 @@ import numpy as np
 import openmdao.api as om
 import pytest
 
-from partials import alone, reference_partials
+from partials import alone, central_difference, reference_partials
 from tsto_mdo import names
 from tsto_mdo.components.aero import Aerodynamics
 from tsto_mdo.components.first_stage_trajectory import FirstStageTrajectoryComp
@@ -104,20 +104,6 @@ def flight_block(baseline_mission):
     return prob
 
 
-def _central(prob, wrt, rel):
-    """Central difference of BLOCK_OF w.r.t. ``wrt`` at a relative step ``rel``."""
-    x0 = prob.get_val(wrt).copy()
-    h = rel * float(np.abs(x0).max())
-    runs = []
-    for sign in (1.0, -1.0):
-        prob.set_val(wrt, x0 + sign * h)
-        prob.run_model()
-        runs.append(np.array([prob.get_val(of)[0] for of in BLOCK_OF]))
-    prob.set_val(wrt, x0)
-    prob.run_model()
-    return (runs[0] - runs[1]) / (2.0 * h)
-
-
 def test_first_stage_flight_block_totals(flight_block):
     """The block's semi-totals (forward differences, relative step 3e-3: FIRST_STAGE_APPROX)
     against central differences of the block at relative steps 3e-3 and 1e-3 (the flight is
@@ -137,8 +123,8 @@ def test_first_stage_flight_block_totals(flight_block):
     checked = 0
     for wrt in BLOCK_WRT:
         converged, rel = (2e-2, 5e-2) if wrt in GEOMETRY else (3e-3, 2e-2)
-        wide, fine = _central(prob, wrt, 3e-3), _central(prob, wrt, 1e-3)
-        x = float(np.abs(prob.get_val(wrt)).max())
+        x = float(np.abs(prob.get_val(wrt)).max())  # relative steps 3e-3 and 1e-3 of it
+        wide, fine = central_difference(prob, wrt, BLOCK_OF, 3e-3 * x), central_difference(prob, wrt, BLOCK_OF, 1e-3 * x)
         for k, of in enumerate(BLOCK_OF):
             if abs(fine[k]) * x / scales[of] < 1e-2:
                 continue
