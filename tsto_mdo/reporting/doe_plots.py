@@ -11,15 +11,11 @@ from pathlib import Path
 
 import numpy as np
 
+from .figures import pyplot as _mpl
+from .figures import save
+
 # the feasible region of the contour maps: back on the runway and in orbit
 FEASIBILITY = ("return.returns_to_runway", "upper_stage.orbit.reached")
-
-
-def _mpl():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
 
 
 def _slug(text: str) -> str:
@@ -91,10 +87,7 @@ def plot_factor_sweeps(rows: list[dict], factors: list[str], outputs, out_dir: P
         fig.legend(handles, labels, loc="upper right", fontsize=7, ncol=3)
         fig.suptitle(f"outputs vs {factor}", fontsize=10)
         fig.tight_layout(rect=(0, 0, 1, 0.94))
-        path = out_dir / f"sweep_{_slug(factor)}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        paths.append(path)
+        paths.append(save(fig, out_dir / f"sweep_{_slug(factor)}.png"))
     return paths
 
 
@@ -140,10 +133,7 @@ def plot_contours(rows: list[dict], fx: str, fy: str, outputs, out_dir: Path) ->
         ax.set_title(_pretty(out), fontsize=10)
         ax.legend(fontsize=7, loc="best")
         fig.tight_layout()
-        path = out_dir / f"contour_{_slug(out)}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        paths.append(path)
+        paths.append(save(fig, out_dir / f"contour_{_slug(out)}.png"))
     return paths
 
 

@@ -13,22 +13,12 @@ from pathlib import Path
 import numpy as np
 
 from ..trajectory.history import History
-
-
-
-def _pyplot():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
+from .figures import pyplot as _pyplot
+from .figures import save
 
 
 def _save(fig, path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=130)
-    _pyplot().close(fig)
-    return path
+    return save(fig, path, dpi=130)
 
 
 def plot_alpha_profile(history: History, path, staging_time: float | None = None,

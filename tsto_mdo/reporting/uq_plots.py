@@ -8,12 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-
-def _plt():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
+from .figures import pyplot as _plt
+from .figures import save
 
 
 def _short(name: str) -> str:
@@ -41,10 +37,7 @@ def plot_sobol(summary: dict, out: Path) -> list[Path]:
         ax.axhline(0.0, color="k", lw=0.5)
         ax.legend()
         fig.tight_layout()
-        path = out / f"sobol_{key.replace('.', '_')}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        paths.append(path)
+        paths.append(save(fig, out / f"sobol_{key.replace('.', '_')}.png"))
     return paths
 
 
@@ -74,10 +67,7 @@ def plot_margins(summary: dict, rows: list[dict], prob_rows, out: Path) -> Path:
         ax.set_ylabel("samples")
         ax.legend(fontsize=8)
     fig.tight_layout()
-    path = out / "margins.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, out / "margins.png")
 
 
 def plot_tornado(summary: dict, out: Path) -> list[Path]:
@@ -113,10 +103,7 @@ def plot_tornado(summary: dict, out: Path) -> list[Path]:
             ax2.set_xlabel("total Sobol index ST")
             ax2.set_title("global (all parameters varying)")
         fig.tight_layout()
-        path = out / f"tornado_{key.replace('.', '_')}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        paths.append(path)
+        paths.append(save(fig, out / f"tornado_{key.replace('.', '_')}.png"))
     return paths
 
 
@@ -169,7 +156,4 @@ def plot_reliability(record: dict, path) -> Path:
     for ax in (a1, a2):
         ax.set_xticks(k)
     fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path)
